@@ -1,0 +1,28 @@
+"""The ``law-nav`` command line: ``law-nav <command> [options]``, one module per command."""
+import importlib
+import sys
+
+COMMANDS = {
+    'replay': ('law_nav.replay', 'replay every gold action sequence on its map'),
+}
+
+
+def usage():
+    """Return the top-level help text."""
+    lines = ['usage: law-nav <command> [options]', '', 'commands:']
+    lines += [f'  {name:<10} {about}' for name, (_, about) in COMMANDS.items()]
+    return '\n'.join(lines + ['', "run 'law-nav <command> --help' for a command's options"])
+
+
+def main(argv=None):
+    """Dispatch to the command's module; return its exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ('-h', '--help') or argv[0] not in COMMANDS:
+        print(usage(), file=sys.stdout if argv and argv[0] in ('-h', '--help') else sys.stderr)
+        return 0 if argv and argv[0] in ('-h', '--help') else 2
+    module = importlib.import_module(COMMANDS[argv[0]][0])
+    return module.main(argv[1:], prog=f'law-nav {argv[0]}') or 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

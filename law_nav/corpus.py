@@ -1,0 +1,137 @@
+"""The SAIL instruction corpus (Chen & Mooney 2011): typed single-sentence and paragraph examples.
+
+The XML files are read from ``$LAW_NAV_DATA/instructions/chen_mooney`` and never copied.
+
+Unknown start heading: corpus paths may start at ``(x, y, -1)``, a turn of unknown size to the
+first known heading h. ``resolve_start`` turns that into a concrete pose. The default policy,
+``right``, matches the authors' preprocessing (NeuralWalker): start facing h - 90, so the first
+gold action is one ``right`` turn. ``drop`` starts at h (no turn); ``zero`` starts at heading 0 and
+adds the fewest turns to reach h.
+"""
+import ast
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+from law_nav_sim.world import STEP, Pose, WorldError, data_root, load_world, missing_corpus_message
+
+START_POLICIES = ('right', 'drop', 'zero')
+TOKEN = re.compile(r"[\w'-]+")
+
+
+def tokenize(text):
+    """Lower-case raw words (letters, digits, apostrophes, hyphens); no spelling correction."""
+    return [t for t in TOKEN.findall(text.lower()) if t.strip("'-")]
+
+
+def split_sentences(text):
+    """Split a paragraph into sentences at newlines and . ! ? ; drop empty pieces."""
+    return [s.strip() for s in re.split(r'[.!?\n]+', text) if tokenize(s)]
+
+
+@dataclass
+class Example:
+    """One instruction with its start pose, gold path and gold actions (ending in ``stop``)."""
+
+    id: str
+    map: str                       # 'grid' | 'jelly' | 'l'
+    text: str
+    tokens: list
+    start: Pose
+    path: list                     # gold poses, start first, -1 resolved
+    actions: list | None           # None when the raw path is not a sequence of legal steps
+    problem: str = ''              # why ``actions`` is None
+    sentence_ids: list = field(default_factory=list)   # paragraphs: their sentences, in order
+
+    @property
+    def goal(self):
+        """The gold final pose."""
+        return self.path[-1]
+
+
+def resolve_start(raw_path, policy='right'):
+    """Replace an initial -1 heading by a concrete one; return the resolved list of poses."""
+    if policy not in START_POLICIES:
+        raise ValueError(f'unknown start policy {policy!r}; use one of {START_POLICIES}')
+    path = [Pose(*p) for p in raw_path]
+    if path[0].heading != -1:
+        return path
+    x, y, _ = path[0]
+    known = next((p.heading for p in path if p.heading != -1), 0)
+    if policy == 'drop' or len(path) == 1 or (policy == 'zero' and known == 0):
+        return path[1:] or [Pose(x, y, known)]
+    if policy == 'right':
+        return [Pose(x, y, (known - 90) % 360)] + path[1:]
+    between = {90: [], 180: [90], 270: []}[known]   # fewest turns from heading 0
+    return [Pose(x, y, 0)] + [Pose(x, y, h) for h in between] + path[1:]
+
+
+def actions_from_path(path):
+    """Derive forward/left/right from consecutive poses, then ``stop``; raise on an illegal step."""
+    actions = []
+    for a, b in zip(path, path[1:]):
+        if (a.x, a.y) == (b.x, b.y) and (b.heading - a.heading) % 360 in (90, 270):
+            actions.append('right' if (b.heading - a.heading) % 360 == 90 else 'left')
+        elif a.heading == b.heading and (b.x - a.x, b.y - a.y) == STEP[a.heading]:
+            actions.append('forward')
+        else:
+            raise ValueError(f'illegal step {tuple(a)} -> {tuple(b)}')
+    return actions + ['stop']
+
+
+def _parse_path(text):
+    return [tuple(p) for p in ast.literal_eval(text.strip())]
+
+
+def _example(node, policy, sentence_ids=()):
+    text = ' '.join(node.find('instruction').text.split())
+    path = resolve_start(_parse_path(node.find('path').text), policy)
+    try:
+        actions, problem = actions_from_path(path), ''
+    except ValueError as e:
+        actions, problem = None, str(e)
+    return Example(node.get('id'), node.get('map').lower(), text, tokenize(text), path[0], path,
+                   actions, problem, list(sentence_ids))
+
+
+def _root(name):
+    path = data_root() / 'instructions' / 'chen_mooney' / name
+    try:
+        return ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise WorldError(missing_corpus_message(path)) from None
+
+
+@lru_cache(maxsize=None)
+def load_single(policy='right'):
+    """Return the 3,237 single-sentence examples of ``SingleSentence.xml`` in file order."""
+    return tuple(_example(node, policy) for node in _root('SingleSentence.xml').iter('example'))
+
+
+@lru_cache(maxsize=None)
+def load_paragraphs(policy='right'):
+    """Return the 706 paragraphs of ``Paragraph.xml``, each with its sentence ids (may be empty)."""
+    by_paragraph = {}
+    for s in load_single(policy):
+        by_paragraph.setdefault(s.id.split('-')[0], []).append(s.id)
+    return tuple(_example(node, policy, by_paragraph.get(node.get('id'), []))
+                 for node in _root('Paragraph.xml').iter('example'))
+
+
+@lru_cache(maxsize=None)
+def world(name):
+    """Return the corpus world ``name`` (cached)."""
+    return load_world(name)
+
+
+def replay(example):
+    """Return '' if the gold actions, run on the map from the start, end on the gold pose."""
+    if example.actions is None:
+        return example.problem
+    w, pose = world(example.map), example.start
+    for a in example.actions:
+        pose, ok = w.step(pose, a)
+        if not ok:
+            return f'blocked forward at {tuple(pose)}'
+    return '' if pose == example.goal else f'ends at {tuple(pose)}, not {tuple(example.goal)}'

@@ -1,0 +1,1 @@
+"""The SAIL worlds and their simulator: maps, poses, actions, line-of-sight observations."""

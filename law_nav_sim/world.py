@@ -1,0 +1,148 @@
+"""A SAIL world: intersections with objects, hallways with floors and wall paintings.
+
+Conventions (as in the corpus): x grows to the right, y grows downward; heading 0 faces
+north (y - 1), 90 east (x + 1), 180 south (y + 1), 270 west (x - 1). ``right`` adds 90
+to the heading and ``left`` subtracts 90.
+"""
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+ACTIONS = ('forward', 'left', 'right', 'stop')
+HEADINGS = (0, 90, 180, 270)
+STEP = {0: (0, -1), 90: (1, 0), 180: (0, 1), 270: (-1, 0)}
+ITEMS = ('hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel')
+FLOORS = ('concrete', 'yellow', 'flower', 'grass', 'brick', 'gravel', 'wood', 'blue')
+WALLS = ('butterfly', 'fish', 'tower')
+CORPUS_WORLDS = {'grid': 'map-grid.xml', 'jelly': 'map-jelly.xml', 'l': 'map-l.xml'}
+DEMO_WORLD = Path(__file__).with_name('worlds') / 'demo.xml'
+
+
+class Pose(NamedTuple):
+    """A cell and a heading in degrees (0, 90, 180 or 270; -1 only in raw corpus paths)."""
+
+    x: int
+    y: int
+    heading: int
+
+
+@dataclass(frozen=True)
+class Hall:
+    """A hallway segment between two neighbouring intersections."""
+
+    floor: str
+    wall: str
+
+
+class WorldError(ValueError):
+    """A world that cannot be found or read."""
+
+
+def data_root():
+    """Return the SAIL corpus folder: ``$LAW_NAV_DATA``, else ``../shared/sail``.
+
+    The default is tried against the working directory, then against the source checkout.
+    """
+    if 'LAW_NAV_DATA' in os.environ:
+        return Path(os.environ['LAW_NAV_DATA'])
+    here = Path('../shared/sail')
+    beside_checkout = Path(__file__).resolve().parents[1].parent / 'shared' / 'sail'
+    return here if here.is_dir() or not beside_checkout.is_dir() else beside_checkout
+
+
+def missing_corpus_message(path):
+    """Explain what to do when a corpus file is not where it should be."""
+    return (f'SAIL corpus file not found: {path}. Point LAW_NAV_DATA at the folder that holds '
+            'maps/chen_mooney/ and instructions/chen_mooney/ (default ../shared/sail).')
+
+
+class World:
+    """A graph of intersections (cells with an optional item) joined by halls."""
+
+    def __init__(self, name, items, halls):
+        """Build a world from {cell: item} and {frozenset({cell, cell}): Hall}."""
+        self.name = name
+        self.items = dict(items)   # (x, y) -> item name or ''
+        self.halls = dict(halls)   # frozenset({(x, y), (x, y)}) -> Hall
+
+    def hall(self, cell, heading):
+        """Return the hall leaving ``cell`` towards ``heading``, or None for a wall."""
+        dx, dy = STEP[heading]
+        return self.halls.get(frozenset((cell, (cell[0] + dx, cell[1] + dy))))
+
+    def step(self, pose, action):
+        """Apply one action; return (new pose, ok). A blocked ``forward`` leaves the pose as is."""
+        if action not in ACTIONS:
+            raise ValueError(f'unknown action {action!r}; expected one of {", ".join(ACTIONS)}')
+        x, y, h = pose
+        if action == 'left':
+            return Pose(x, y, (h - 90) % 360), True
+        if action == 'right':
+            return Pose(x, y, (h + 90) % 360), True
+        if action == 'forward':
+            if self.hall((x, y), h) is None:
+                return Pose(x, y, h), False
+            dx, dy = STEP[h]
+            return Pose(x + dx, y + dy, h), True
+        return Pose(x, y, h), True
+
+    def check_pose(self, pose):
+        """Raise WorldError unless ``pose`` is on a node with a valid heading."""
+        if (pose[0], pose[1]) not in self.items or pose[2] not in HEADINGS:
+            raise WorldError(f'pose {tuple(pose)} is not a node and heading of world {self.name}')
+        return Pose(*pose)
+
+    def hops(self, a, b):
+        """Return the number of halls on the shortest route between cells a and b."""
+        a, b = tuple(a[:2]), tuple(b[:2])
+        seen, frontier, d = {a}, [a], 0
+        while frontier:
+            if b in frontier:
+                return d
+            nxt = []
+            for cell in frontier:
+                for h in HEADINGS:
+                    dx, dy = STEP[h]
+                    n = (cell[0] + dx, cell[1] + dy)
+                    if n not in seen and self.hall(cell, h) is not None:
+                        seen.add(n)
+                        nxt.append(n)
+            frontier, d = nxt, d + 1
+        return float('inf')
+
+
+def parse_world(path):
+    """Read a map in the MacMahon / Chen & Mooney XML schema (see ``worlds/README.md``)."""
+    try:
+        root = ET.parse(path).getroot()
+    except FileNotFoundError:
+        raise WorldError(missing_corpus_message(path)) from None
+    except ET.ParseError as e:
+        raise WorldError(f'{path}: not a map XML file ({e})') from None
+    if root.tag != 'map':
+        raise WorldError(f'{path}: the root element must be <map>, not <{root.tag}>')
+    items = {}
+    for node in root.iter('node'):
+        items[(int(node.get('x')), int(node.get('y')))] = node.get('item', '')
+    halls = {}
+    for edge in root.iter('edge'):
+        a = tuple(int(v) for v in edge.get('node1').split(','))
+        b = tuple(int(v) for v in edge.get('node2').split(','))
+        if abs(a[0] - b[0]) + abs(a[1] - b[1]) != 1 or a not in items or b not in items:
+            raise WorldError(f'{path}: edge {a}-{b} does not join two neighbouring nodes')
+        halls[frozenset((a, b))] = Hall(edge.get('floor', ''), edge.get('wall', ''))
+    return World(root.get('name', Path(path).stem), items, halls)
+
+
+def load_world(name):
+    """Load ``grid``, ``jelly`` or ``l`` from the corpus, ``demo``, or a map file path."""
+    key = str(name).lower()
+    if key in CORPUS_WORLDS:
+        return parse_world(data_root() / 'maps' / 'chen_mooney' / CORPUS_WORLDS[key])
+    if key == 'demo':
+        return parse_world(DEMO_WORLD)
+    if not Path(name).is_file():
+        raise WorldError(f'unknown world {name!r}: use grid, jelly, l, demo or a map file path')
+    return parse_world(name)
