@@ -1,0 +1,201 @@
+"""The Listen, Attend, and Walk encoder-aligner-decoder (Mei, Bansal & Walter, AAAI 2016).
+
+Every weight has a leading *member* dimension M, so an ensemble of M independently initialised
+models runs (and trains) as one batched pass. Tensors are laid out (M, B, ...): member, batch.
+A single model is the case M = 1.
+"""
+import math
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import torch
+import torch.nn as nn
+
+from law_nav.features import NUM_FEATURES
+
+ACTIONS = ('forward', 'left', 'right', 'stop')
+
+
+@dataclass
+class Config:
+    """Model hyper-parameters and the paper's ablation switches."""
+
+    vocab_size: int
+    emb: int = 100                  # word embedding size (x_j)
+    hidden: int = 100               # encoder (per direction) and decoder LSTM size
+    features: int = NUM_FEATURES    # world-state size (y_t)
+    dropout: float = 0.2
+    aligner: str = 'multi'          # multi: [x_j; h_j] (eq. 7) | high: h_j only | none: uniform
+    encoder: str = 'bi'             # bi | uni | none (embeddings straight to the aligner)
+
+    def __post_init__(self):
+        """Reject switches the model does not know."""
+        if self.aligner not in ('multi', 'high', 'none'):
+            raise ValueError(f'unknown aligner {self.aligner!r}')
+        if self.encoder not in ('bi', 'uni', 'none'):
+            raise ValueError(f'unknown encoder {self.encoder!r}')
+
+    @property
+    def annotation(self):
+        """Size of h_j."""
+        return {'bi': 2 * self.hidden, 'uni': self.hidden, 'none': self.emb}[self.encoder]
+
+    @property
+    def context(self):
+        """Size of z_t: [x_j; h_j] for the multi-level aligner, h_j otherwise."""
+        multi = self.aligner != 'high' and self.encoder != 'none'
+        return self.emb + self.annotation if multi else self.annotation
+
+    def to_dict(self):
+        """Return the config as a plain dict (for checkpoints)."""
+        return asdict(self)
+
+
+class Linear(nn.Module):
+    """An affine map with one weight matrix per ensemble member: (M, ..., n_in) -> (M, ..., n_out)."""
+
+    def __init__(self, members, n_in, n_out, bias=True):
+        """Initialise uniformly in +-1/sqrt(n_in), as nn.Linear does."""
+        super().__init__()
+        bound = 1 / math.sqrt(n_in)
+        self.weight = nn.Parameter(torch.empty(members, n_in, n_out).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.zeros(members, 1, n_out)) if bias else None
+
+    def forward(self, x):
+        """Apply member m's map to x[m]."""
+        flat = x.reshape(x.shape[0], -1, x.shape[-1])
+        out = torch.bmm(flat, self.weight) if self.bias is None else \
+            torch.baddbmm(self.bias, flat, self.weight)
+        return out.reshape(*x.shape[:-1], out.shape[-1])
+
+
+class LSTMCell(nn.Module):
+    """An LSTM step: (i, f, o, g) = (sigma, sigma, sigma, tanh) T [input; h_prev] (eq. 4 and 10a)."""
+
+    def __init__(self, members, n_in, hidden):
+        """T is one affine map of the concatenated input and previous hidden state."""
+        super().__init__()
+        self.T = Linear(members, n_in + hidden, 4 * hidden)
+        with torch.no_grad():
+            self.T.bias[..., hidden:2 * hidden] = 1.0    # forget gate starts open
+
+    def forward(self, x, state):
+        """Return the new (h, c)."""
+        h, c = state
+        i, f, o, g = self.T(torch.cat([x, h], -1)).chunk(4, -1)
+        c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)   # eq. 5 / 10b
+        return torch.sigmoid(o) * torch.tanh(c), c                    # eq. 6 / 10c
+
+
+class Memory(NamedTuple):
+    """What the decoder attends over: values [x_j; h_j], their projections U x_j + V h_j, mask."""
+
+    values: torch.Tensor    # (M, B, N, context)
+    keys: torch.Tensor      # (M, B, N, hidden), or None without an aligner
+    mask: torch.Tensor      # (M, B, N) bool, True at real words
+
+    def select(self, index):
+        """Keep batch entries ``index`` (beam search reorders hypotheses this way)."""
+        keys = None if self.keys is None else self.keys[:, index]
+        return Memory(self.values[:, index], keys, self.mask[:, index])
+
+
+class LAW(nn.Module):
+    """Encoder (eq. 4-6), multi-level aligner (eq. 7-9) and decoder with deep output (eq. 10)."""
+
+    def __init__(self, config, members=1):
+        """Create ``members`` independently initialised copies of the model."""
+        super().__init__()
+        c, M = config, members
+        self.config, self.members = c, M
+        self.embed = nn.Parameter(torch.randn(M, c.vocab_size, c.emb) * 0.1)
+        if c.encoder != 'none':
+            self.enc_fwd = LSTMCell(M, c.emb, c.hidden)
+        if c.encoder == 'bi':
+            self.enc_bwd = LSTMCell(M, c.emb, c.hidden)
+        if c.aligner != 'none':
+            self.W = Linear(M, c.hidden, c.hidden, bias=False)
+            self.U = Linear(M, c.emb, c.hidden, bias=False) if c.context != c.annotation or \
+                c.encoder == 'none' else None
+            self.V = Linear(M, c.annotation, c.hidden) if c.encoder != 'none' else None
+            self.v = Linear(M, c.hidden, 1, bias=False)
+        self.E = Linear(M, c.features, c.hidden)
+        self.dec = LSTMCell(M, c.hidden + c.context, c.hidden)
+        self.Ls = Linear(M, c.hidden, c.hidden, bias=False)
+        self.Lz = Linear(M, c.context, c.hidden, bias=False)
+        self.L0 = Linear(M, c.hidden, len(ACTIONS))
+        self.drop = nn.Dropout(c.dropout)
+
+    def encode(self, tokens, lengths):
+        """Encode word ids (M, B, N) with true lengths (M, B) into the aligner's Memory."""
+        M, B, N = tokens.shape
+        mask = torch.arange(N, device=tokens.device) < lengths[..., None]
+        x = self.drop(self.embed[torch.arange(M)[:, None, None], tokens])     # x_j: (M, B, N, emb)
+        if self.config.encoder == 'none':
+            h = x
+        else:
+            h = self._run(self.enc_fwd, x, mask, range(N))                    # forward h_j
+            if self.config.encoder == 'bi':                                   # [fwd h_j; bwd h_j]
+                h = torch.cat([h, self._run(self.enc_bwd, x, mask, range(N - 1, -1, -1))], -1)
+        values = h if self.config.context == self.config.annotation else torch.cat([x, h], -1)
+        keys = None
+        if self.config.aligner != 'none':
+            keys = self.V(h) if self.V is not None else 0                    # V h_j
+            keys = keys + (self.U(x) if self.U is not None else 0)           # + U x_j
+        return Memory(values, keys, mask)
+
+    def _run(self, cell, x, mask, positions):
+        """Run an encoder LSTM over ``positions``; padded positions leave the state unchanged."""
+        M, B, N, _ = x.shape
+        h = c = x.new_zeros(M, B, self.config.hidden)
+        out = [None] * N
+        for j in positions:
+            h2, c2 = cell(x[:, :, j], (h, c))
+            keep = mask[:, :, j, None]
+            h, c = torch.where(keep, h2, h), torch.where(keep, c2, c)
+            out[j] = h * keep
+        return torch.stack(out, 2)
+
+    def initial_state(self, memory):
+        """The decoder starts from s_0 = c_0 = 0."""
+        M, B = memory.mask.shape[:2]
+        zeros = memory.values.new_zeros(M, B, self.config.hidden)
+        return zeros, zeros
+
+    def attend(self, memory, s_prev):
+        """Return the context z_t and the weights alpha_tj (eq. 7-9)."""
+        if memory.keys is None:                                               # no aligner
+            beta = torch.zeros_like(memory.mask, dtype=memory.values.dtype)
+        else:                                                                 # eq. 9
+            beta = self.v(torch.tanh(self.W(s_prev)[:, :, None] + memory.keys))[..., 0]
+        alpha = torch.softmax(beta.masked_fill(~memory.mask, -1e9), -1)      # eq. 8
+        return (alpha[..., None] * memory.values).sum(2), alpha              # eq. 7
+
+    def step(self, memory, state, features):
+        """One decoder step on world state y_t (M, B, 78): return action logits q_t and the state."""
+        Ey = self.drop(self.E(features))
+        z, _ = self.attend(memory, state[0])
+        s, c = self.dec(torch.cat([Ey, z], -1), state)                       # eq. 10a-c
+        q = self.L0(self.drop(Ey + self.Ls(s) + self.Lz(z)))                 # eq. 10d
+        return q, (s, c)
+
+    def forward(self, tokens, lengths, features):
+        """Teacher-forced logits (M, B, T, 4) for world states (M, B, T, 78) along gold paths."""
+        memory = self.encode(tokens, lengths)
+        state = self.initial_state(memory)
+        logits = []
+        for t in range(features.shape[2]):
+            q, state = self.step(memory, state, features[:, :, t])
+            logits.append(q)
+        return torch.stack(logits, 2)
+
+    def member_state(self, m):
+        """Return member m's weights as a state dict with a member dimension of 1."""
+        return {k: v[m:m + 1].detach().clone() for k, v in self.state_dict().items()}
+
+    @classmethod
+    def stack(cls, config, states):
+        """Build an M-member model from M single-member state dicts."""
+        model = cls(config, members=len(states))
+        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]})
+        return model

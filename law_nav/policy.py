@@ -1,0 +1,79 @@
+"""A trained ensemble as a step-by-step policy: the one interface evaluation and the planner share."""
+from dataclasses import dataclass
+
+import torch
+
+from law_nav.features import featurize
+from law_nav.model import ACTIONS
+
+UNK, PAD = '<unk>', '<pad>'
+
+
+class Vocabulary:
+    """Word ids from the training maps only; unseen words map to ``<unk>``."""
+
+    def __init__(self, words):
+        """``words`` are the known words in id order; ids 0 and 1 are <pad> and <unk>."""
+        self.words = [PAD, UNK] + [w for w in words if w not in (PAD, UNK)]
+        self.index = {w: i for i, w in enumerate(self.words)}
+
+    @classmethod
+    def build(cls, sentences, min_count=1):
+        """Collect every word seen at least ``min_count`` times, in first-seen order."""
+        counts = {}
+        for tokens in sentences:
+            for t in tokens:
+                counts[t] = counts.get(t, 0) + 1
+        return cls([w for w, n in counts.items() if n >= min_count])
+
+    def ids(self, tokens):
+        """Map tokens to ids; an empty sentence becomes a single <unk>."""
+        return [self.index.get(t, 1) for t in tokens] or [1]
+
+    def __len__(self):
+        """Number of ids, padding and unknown included."""
+        return len(self.words)
+
+
+@dataclass
+class Sentence:
+    """An encoded sentence: the ensemble's attention memory for one instruction."""
+
+    tokens: list
+    memory: object
+
+
+class Policy:
+    """Average of the members' per-step action distributions (the paper's ensemble rule)."""
+
+    def __init__(self, model, vocab):
+        """Wrap an M-member ``law_nav.model.LAW`` and its vocabulary; switches to eval mode."""
+        self.model, self.vocab = model.eval(), vocab
+
+    @torch.inference_mode()
+    def encode(self, tokens):
+        """Encode one tokenised sentence for all members at once."""
+        ids = torch.tensor(self.vocab.ids(tokens))
+        M = self.model.members
+        memory = self.model.encode(ids.expand(M, 1, -1), torch.full((M, 1), len(ids)))
+        return Sentence(list(tokens), memory)
+
+    def start(self, sentence, batch=1):
+        """Return the decoder state at the first step of ``sentence`` (``batch`` hypotheses)."""
+        return self.model.initial_state(sentence.memory.select([0] * batch))
+
+    @torch.inference_mode()
+    def step(self, sentence, state, observations):
+        """Given one observation per hypothesis, return (probabilities (B, 4), new state)."""
+        y = torch.tensor([featurize(o) for o in observations]).expand(self.model.members, -1, -1)
+        memory = sentence.memory.select([0] * len(observations))
+        logits, state = self.model.step(memory, state, y)
+        return torch.softmax(logits, -1).mean(0), state
+
+
+def best_action(probs, blocked):
+    """The most probable action, never ``forward`` into a wall."""
+    p = probs.clone()
+    if blocked:
+        p[ACTIONS.index('forward')] = -1.0
+    return ACTIONS[int(p.argmax())]
