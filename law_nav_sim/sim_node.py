@@ -1,0 +1,121 @@
+"""The SAIL simulator node (``ros2 run law_nav sim``): actions in, observations out.
+
+Topics, service and parameters are documented in ``msg_docs/``. The node is a thin adapter:
+all bookkeeping is in ``law_nav_sim.episode.Episodes``.
+"""
+import json
+import math
+import sys
+
+import rclpy
+from geometry_msgs.msg import Pose2D
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from law_nav_sim.episode import Episodes, load, start_pose
+from law_nav_sim.world import WorldError
+
+# /observation, /pose and /episode_end keep their last message for late joiners.
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+ACTION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+DEFAULT_WORLD = 'demo'
+DEFAULT_START = [0, 0, 90]   # the demo world's sofa corner, facing east along the blue hall
+
+
+class SimNode(Node):
+    """Run one SAIL world: execute ``/action`` words, publish ``/observation`` and ``/pose``."""
+
+    def __init__(self, **kwargs):
+        """Declare the parameters and start the first episode; raise WorldError if they are bad."""
+        super().__init__('sim', **kwargs)
+        self.declare_parameter('world', DEFAULT_WORLD, ParameterDescriptor(
+            description='world to load on /reset: grid, jelly, l (SAIL corpus, from '
+                        '$LAW_NAV_DATA), demo, or the path of a map XML file'))
+        self.declare_parameter('start', DEFAULT_START, ParameterDescriptor(
+            description='start pose [x, y, heading] used on /reset; heading 0 north, 90 east, '
+                        '180 south, 270 west (y grows downward)'))
+        self.episodes = Episodes()
+        first = self.episodes.reset(self._world_param(), self._start_param())
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.observation_pub = self.create_publisher(String, 'observation', LATCHED)
+        self.pose_pub = self.create_publisher(Pose2D, 'pose', LATCHED)
+        self.episode_end_pub = self.create_publisher(String, 'episode_end', LATCHED)
+        self.create_subscription(String, 'action', self._on_action, ACTION_QOS)
+        self.create_service(Trigger, 'reset', self._on_reset)
+        self._publish(first)
+        self.get_logger().info(f'ready: world {first["world"]}, start {self._start_param()}')
+
+    def _world_param(self):
+        return self.get_parameter('world').value
+
+    def _start_param(self):
+        return list(self.get_parameter('start').value)
+
+    def _check_parameters(self, parameters):
+        """Refuse a world that does not load, or a start that is not a pose of the world."""
+        values = {p.name: p.value for p in parameters}
+        try:
+            world = load(values.get('world', self._world_param()))
+            if 'start' in values:
+                start_pose(world, values['start'])
+        except WorldError as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+
+    def _on_action(self, msg):
+        observation, summary = self.episodes.act(msg.data)
+        if observation['result'] == 'rejected':
+            self.get_logger().warning(observation['error'])
+        if summary is not None:
+            self.episode_end_pub.publish(String(data=json.dumps(summary)))
+        self._publish(observation)
+
+    def _on_reset(self, request, response):
+        try:
+            observation = self.episodes.reset(self._world_param(), self._start_param())
+        except WorldError as e:   # e.g. start no longer fits a world set after it
+            response.success, response.message = False, str(e)
+            self.get_logger().warning(f'reset refused: {e}')
+            return response
+        self._publish(observation)
+        response.success = True
+        response.message = (f'episode {observation["episode"]}: world {observation["world"]}, '
+                            f'start {self._start_param()}')
+        self.get_logger().info(response.message)
+        return response
+
+    def _publish(self, observation):
+        self.observation_pub.publish(String(data=json.dumps(observation)))
+        pose = observation['pose']
+        self.pose_pub.publish(Pose2D(x=float(pose['x']), y=float(pose['y']),
+                                     theta=math.radians(pose['heading'])))
+
+
+def main(args=None):
+    """Run the sim until Ctrl-C or SIGTERM; return 1 if the initial parameters are bad."""
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except (WorldError, ParameterException) as e:
+        print(f'sim: {e}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
