@@ -1,0 +1,52 @@
+import json
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO, needs_corpus
+
+from law_nav import corpus
+from law_nav_sim.world import Pose
+
+pytestmark = needs_corpus
+
+
+def test_counts_and_segmentation():
+    single, paragraphs = corpus.load_single(), corpus.load_paragraphs()
+    assert (len(single), len(paragraphs)) == (3237, 706)
+    assert sum(not p.sentence_ids for p in paragraphs) == 4
+    by_id = {s.id: s for s in single}
+    for p in paragraphs:
+        assert all(by_id[i].id.split('-')[0] == p.id for i in p.sentence_ids)
+    assert {e.map for e in single} == {'grid', 'jelly', 'l'}
+
+
+def test_examples_are_typed():
+    e = corpus.load_single()[0]
+    assert e.tokens == corpus.tokenize(e.text) and all(t == t.lower() for t in e.tokens)
+    assert isinstance(e.start, Pose) and e.path[0] == e.start and e.goal == e.path[-1]
+    assert e.actions[-1] == 'stop' and len(e.actions) == len(e.path)
+
+
+def test_start_heading_policies():
+    raw = [(3, 5, -1), (3, 5, 180), (3, 6, 180)]
+    assert corpus.resolve_start(raw) == [Pose(3, 5, 90), Pose(3, 5, 180), Pose(3, 6, 180)]
+    assert corpus.actions_from_path(corpus.resolve_start(raw)) == ['right', 'forward', 'stop']
+    assert corpus.resolve_start(raw, 'drop') == [Pose(3, 5, 180), Pose(3, 6, 180)]
+    assert corpus.resolve_start(raw, 'zero')[:3] == [Pose(3, 5, 0), Pose(3, 5, 90),
+                                                     Pose(3, 5, 180)]
+    assert corpus.resolve_start([(3, 5, 90)], 'zero') == [Pose(3, 5, 90)]
+    with pytest.raises(ValueError):
+        corpus.resolve_start(raw, 'random')
+    # every paragraph path starts at heading -1: with the default policy each one that moves at
+    # all begins with one right turn; 3 paths are a single pose (just ``stop``), 807 is broken
+    first = [p.actions[0] if p.actions else None for p in corpus.load_paragraphs()]
+    assert (first.count('right'), first.count('stop'), first.count(None)) == (702, 3, 1)
+
+
+def test_replay_command_reports_only_the_known_bad_examples():
+    out = subprocess.run([sys.executable, '-m', 'law_nav.cli', 'replay', '--json'], cwd=REPO,
+                         capture_output=True, text=True, timeout=300, check=True).stdout
+    report = json.loads(out)
+    assert {k: (r['pass'], r['fail'], r['failures']) for k, r in report.items()} == {
+        'single': (3236, 1, ['1286-6']), 'paragraph': (705, 1, ['807'])}

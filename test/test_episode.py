@@ -1,0 +1,63 @@
+import pytest
+
+from law_nav_sim.episode import Episodes
+from law_nav_sim.observation import observe
+from law_nav_sim.world import Pose, WorldError, load_world
+
+
+@pytest.fixture
+def episodes():
+    e = Episodes()
+    e.reset('demo', [0, 0, 90])
+    return e
+
+
+def test_observations_follow_the_world(episodes):
+    world = load_world('demo')
+    pose = Pose(0, 0, 90)
+    for action in ['forward', 'right', 'forward', 'left', 'left', 'forward', 'forward']:
+        obs, summary = episodes.act(action)
+        pose, ok = world.step(pose, action)
+        assert summary is None
+        assert (obs['last_action'], obs['result']) == (action, 'ok' if ok else 'blocked')
+        assert obs['pose'] == dict(pose._asdict()) and obs['view'] == observe(world, pose)
+
+
+def test_stop_summarises_the_episode_and_continues_from_there(episodes):
+    episodes.act('forward')
+    episodes.act('left')           # facing north at (1, 0): a wall
+    blocked, _ = episodes.act('forward')
+    assert blocked['result'] == 'blocked' and blocked['pose'] == {'x': 1, 'y': 0, 'heading': 0}
+    obs, summary = episodes.act('stop')
+    assert (obs['result'], obs['episode'], obs['step']) == ('stopped', 1, 4)
+    assert summary == {
+        'episode': 1, 'world': 'demo', 'start': {'x': 0, 'y': 0, 'heading': 90},
+        'path': [{'x': 0, 'y': 0, 'heading': 90}, {'x': 1, 'y': 0, 'heading': 90},
+                 {'x': 1, 'y': 0, 'heading': 0}, {'x': 1, 'y': 0, 'heading': 0}],
+        'actions': ['forward', 'left', 'forward', 'stop'], 'final_pose': obs['pose']}
+    nxt, _ = episodes.act('right')
+    assert (nxt['episode'], nxt['step'], nxt['pose']) == (2, 1, {'x': 1, 'y': 0, 'heading': 90})
+    _, summary = episodes.act('stop')
+    assert summary['start'] == obs['pose'] and summary['actions'] == ['right', 'stop']
+
+
+@pytest.mark.parametrize('data', ['jump', '', ' forward', 'Forward', 'forward\n', 'ö' * 5000])
+def test_rejected_actions_change_nothing_but_seq(episodes, data):
+    before, _ = episodes.act('forward')
+    obs, summary = episodes.act(data)
+    assert summary is None and (obs['result'], obs['last_action']) == ('rejected', None)
+    assert 'unknown action' in obs['error'] and len(obs['error']) < 200
+    assert obs['seq'] == before['seq'] + 1
+    assert {k: obs[k] for k in ('episode', 'step', 'pose', 'view')} == \
+           {k: before[k] for k in ('episode', 'step', 'pose', 'view')}
+
+
+def test_seq_never_resets_and_bad_resets_change_nothing(episodes):
+    episodes.act('forward')
+    obs = episodes.reset('demo', [3, 2, 270])
+    assert (obs['seq'], obs['episode'], obs['result'], obs['step']) == (3, 2, 'reset', 0)
+    for world, start in (('nowhere', [0, 0, 0]), ('demo', [9, 9, 0]), ('demo', [0, 0]),
+                         ('demo', [0, 0, 45])):
+        with pytest.raises(WorldError):
+            episodes.reset(world, start)
+    assert (episodes.seq, episodes.episode, episodes.pose) == (3, 2, Pose(3, 2, 270))

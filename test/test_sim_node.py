@@ -1,0 +1,148 @@
+"""The sim node over real DDS: a sim subprocess, driven by plain rclpy clients in this process."""
+import json
+import math
+import random
+
+import pytest
+from conftest import needs_corpus
+from geometry_msgs.msg import Pose2D
+from live import sim_process
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from law_nav_sim.drive import connect
+from law_nav_sim.observation import observe
+from law_nav_sim.sim_node import DEFAULT_START, LATCHED
+from law_nav_sim.world import DEMO_WORLD, Pose, load_world
+
+KEEP_ALL = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@pytest.fixture(scope='module')
+def client():
+    with sim_process(), connect('law_nav_test') as c:
+        yield c
+
+
+@pytest.fixture
+def demo(client):
+    """The client, with the sim reset to the demo world at its default start."""
+    results = client.set_parameters(world='demo', start=DEFAULT_START)
+    assert [r.successful for r in results] == [True, True]
+    assert client.reset().success
+    return client
+
+
+def pose_of(obs):
+    return Pose(**obs['pose'])
+
+
+def test_late_joiner_gets_the_current_observation_and_pose(demo):
+    demo.act('forward')
+    current = demo.act('right')
+    with connect('law_nav_late') as late:
+        assert late.observation == current
+        poses = []
+        late.create_subscription(Pose2D, 'pose', poses.append, LATCHED)
+        late.spin_until(lambda: poses, '/pose')
+    assert (poses[0].x, poses[0].y) == (1.0, 0.0)
+    assert poses[0].theta == pytest.approx(math.radians(180))
+
+
+def test_each_action_publishes_exactly_one_observation(demo):
+    seqs = []
+    counter = demo.create_subscription(
+        String, 'observation', lambda m: seqs.append(json.loads(m.data)), KEEP_ALL)
+    demo.spin_until(lambda: seqs, 'latched observation')
+    world, pose = load_world('demo'), pose_of(seqs[0])
+    rng = random.Random(7)
+    for _ in range(40):
+        action = rng.choice(['forward', 'forward', 'left', 'right'])
+        before = demo.observation['seq']
+        obs = demo.act(action)
+        pose, ok = world.step(pose, action)
+        assert obs['seq'] == before + 1
+        assert (obs['last_action'], obs['result']) == (action, 'ok' if ok else 'blocked')
+        assert pose_of(obs) == pose and obs['view'] == observe(world, pose)
+    demo.spin_until(lambda: seqs[-1]['seq'] == obs['seq'], 'the last observation, counted')
+    demo.destroy_subscription(counter)
+    assert [o['seq'] for o in seqs] == list(range(seqs[0]['seq'], obs['seq'] + 1))
+    assert len(seqs) == 41
+
+
+def test_blocked_forward(demo):
+    demo.act('left')   # (0, 0) facing north: a wall
+    obs = demo.act('forward')
+    assert (obs['result'], obs['last_action'], obs['error']) == ('blocked', 'forward', '')
+    assert pose_of(obs) == Pose(0, 0, 0) and obs['view']['forward']['blocked']
+
+
+@pytest.mark.parametrize('data', ['jump', '', ' forward', 'FORWARD', 'forward\n', 'x' * 1_000_000,
+                                  'vorwärts', '前进 🚶'])
+def test_rejected_actions_and_the_node_keeps_serving(demo, data):
+    before = demo.act('forward')
+    obs = demo.act(data)
+    assert (obs['result'], obs['last_action'], obs['seq']) == ('rejected', None, before['seq'] + 1)
+    assert obs['error'].startswith('unknown action') and len(obs['error']) < 200
+    assert (obs['pose'], obs['episode'], obs['step']) == \
+        (before['pose'], before['episode'], before['step'])
+    after = demo.act('forward')
+    assert after['result'] == 'ok' and after['pose'] == {'x': 2, 'y': 0, 'heading': 90}
+
+
+def test_stop_ends_the_episode(demo):
+    start = demo.observation
+    for action in ('forward', 'right', 'forward', 'stop'):
+        obs = demo.act(action)
+    assert (obs['result'], obs['episode']) == ('stopped', start['episode'])
+    summary = demo.episode_end(obs['episode'])
+    assert summary == {
+        'episode': start['episode'], 'world': 'demo', 'start': start['pose'],
+        'path': [start['pose'], {'x': 1, 'y': 0, 'heading': 90}, {'x': 1, 'y': 0, 'heading': 180},
+                 {'x': 1, 'y': 1, 'heading': 180}],
+        'actions': ['forward', 'right', 'forward', 'stop'], 'final_pose': obs['pose']}
+    nxt = demo.act('forward')   # the next episode starts where the last one stopped
+    assert (nxt['episode'], nxt['step'], nxt['pose']) == \
+        (start['episode'] + 1, 1, {'x': 1, 'y': 2, 'heading': 180})
+
+
+@needs_corpus
+def test_reset_with_new_parameters(demo):
+    before = demo.act('forward')
+    results = demo.set_parameters(world='grid', start=[3, 5, 180])
+    assert [r.successful for r in results] == [True, True]
+    assert demo.observation == before     # nothing happens before /reset
+    response = demo.reset()
+    obs = demo.observation
+    assert response.success and 'grid' in response.message
+    assert (obs['seq'], obs['episode'], obs['step'], obs['result'], obs['world']) == \
+        (before['seq'] + 1, before['episode'] + 1, 0, 'reset', 'grid')
+    assert obs['view'] == observe(load_world('grid'), Pose(3, 5, 180))
+    assert [r.successful for r in demo.set_parameters(world=str(DEMO_WORLD), start=[3, 2, 0])]
+    assert demo.reset().success and demo.observation['pose'] == {'x': 3, 'y': 2, 'heading': 0}
+
+
+def test_bad_parameters_are_refused(demo, tmp_path):
+    not_a_map = tmp_path / 'map.xml'
+    not_a_map.write_text('<map><nodes><node item="sofa"/></nodes></map>')
+    bad = [{'world': 'nowhere'}, {'world': ''}, {'world': str(tmp_path)},
+           {'world': str(not_a_map)}, {'world': 3}, {'start': [9, 9, 0]}, {'start': [0, 0, 45]},
+           {'start': [0, 0]}, {'start': [0.0, 0.0, 90.0]}, {'start': 'north'}]
+    for values in bad:
+        [result] = demo.set_parameters(**values)
+        assert not result.successful and result.reason, values
+    assert demo.reset().success
+    assert demo.observation['world'] == 'demo' and demo.observation['pose'] == \
+        {'x': 0, 'y': 0, 'heading': 90}
+    assert demo.act('forward')['result'] == 'ok'
+
+
+@needs_corpus
+def test_reset_refuses_a_start_that_does_not_fit_the_world(demo):
+    before = demo.observation
+    assert demo.set_parameters(world='grid')[0].successful   # start [0, 0, 90] is not on grid
+    response = demo.reset()
+    assert not response.success and 'not a node' in response.message
+    assert demo.act('forward')['episode'] == before['episode']   # the demo episode goes on
+    assert demo.set_parameters(world='demo')[0].successful

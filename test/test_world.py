@@ -1,0 +1,60 @@
+import pytest
+from conftest import needs_corpus
+
+from law_nav_sim.world import ACTIONS, DEMO_WORLD, Pose, WorldError, load_world
+
+
+@needs_corpus
+@pytest.mark.parametrize('name, nodes, halls', [('grid', 28, 40), ('jelly', 38, 41), ('l', 34, 40)])
+def test_corpus_worlds_load(name, nodes, halls):
+    world = load_world(name)
+    assert (len(world.items), len(world.halls)) == (nodes, halls)
+    assert load_world(name.upper()).items == world.items
+
+
+def test_demo_world_loads_by_name_and_by_path():
+    world = load_world('demo')
+    assert (world.name, len(world.items), len(world.halls)) == ('Demo', 12, 13)
+    assert load_world(str(DEMO_WORLD)).halls == world.halls
+    vocabulary = {'hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel', ''}
+    assert set(world.items.values()) <= vocabulary
+
+
+def test_bad_worlds_are_refused(tmp_path):
+    not_xml = tmp_path / 'not.xml'
+    not_xml.write_text('hello')
+    wrong_root = tmp_path / 'root.xml'
+    wrong_root.write_text('<world/>')
+    far_edge = tmp_path / 'edge.xml'
+    far_edge.write_text('<map><nodes><node x="0" y="0"/><node x="2" y="0"/></nodes>'
+                        '<edges><edge node1="0,0" node2="2,0"/></edges></map>')
+    for name in ('nowhere', str(tmp_path), not_xml, wrong_root, far_edge):
+        with pytest.raises(WorldError):
+            load_world(name)
+
+
+def test_actions_turn_and_move():
+    world = load_world('demo')
+    start = Pose(0, 0, 90)
+    assert world.step(start, 'forward') == (Pose(1, 0, 90), True)
+    assert world.step(start, 'left') == (Pose(0, 0, 0), True)
+    assert world.step(start, 'right') == (Pose(0, 0, 180), True)
+    assert world.step(Pose(0, 0, 0), 'left') == (Pose(0, 0, 270), True)
+    assert world.step(start, 'stop') == (start, True)
+    assert ACTIONS == ('forward', 'left', 'right', 'stop')
+    with pytest.raises(ValueError):
+        world.step(start, 'jump')
+
+
+def test_forward_into_a_wall_is_blocked():
+    world = load_world('demo')
+    for heading in (0, 270):
+        assert world.step(Pose(0, 0, heading), 'forward') == (Pose(0, 0, heading), False)
+
+
+def test_check_pose():
+    world = load_world('demo')
+    assert world.check_pose([3, 2, 270]) == Pose(3, 2, 270)
+    for bad in ([4, 0, 0], [0, 0, 45], [0, 0, -1]):
+        with pytest.raises(WorldError):
+            world.check_pose(bad)
