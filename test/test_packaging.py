@@ -1,0 +1,86 @@
+"""The package installs the way users consume it: colcon build + ros2 run, and pip install."""
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+from conftest import REPO
+from live import sim_process
+
+from law_nav_sim.drive import connect
+
+SOURCES = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'law_nav', 'law_nav_sim',
+           'msg_docs')
+ROS_RUN = ("from ament_index_python.packages import get_package_prefix as p; "
+           "print(p('law_nav') + '/lib/law_nav/sim')")   # how `ros2 run law_nav sim` resolves
+WHERE = 'import law_nav_sim; print(law_nav_sim.__file__)'
+
+
+def copy_source(dest):
+    """Copy the package sources (builds write into the source tree, so never build in REPO)."""
+    dest.mkdir(parents=True)
+    for name in SOURCES:
+        src = REPO / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns('__pycache__'))
+        else:
+            shutil.copy2(src, dest / name)
+    return dest
+
+
+def run(args, **kwargs):
+    done = subprocess.run(args, capture_output=True, text=True, timeout=120, **kwargs)
+    assert done.returncode == 0, f'{args}\n{done.stdout}\n{done.stderr}'
+    return done.stdout
+
+
+def assert_sim_serves(command, env):
+    with sim_process(command=command, env=env) as sim:
+        with connect('law_nav_packaging') as client:
+            assert client.observation['result'] == 'reset'
+            assert client.act('forward')['pose'] == {'x': 1, 'y': 0, 'heading': 90}
+        assert sim.interrupt() == 0 and 'Traceback' not in sim.output()
+
+
+def test_colcon_build_and_ros2_run_resolution(tmp_path):
+    copy_source(tmp_path / 'src' / 'law_nav')
+    run([str(Path(sys.prefix) / 'bin' / 'colcon'), 'build', '--base-paths', 'src'],
+        cwd=tmp_path)
+    install = tmp_path / 'install'
+    assert (install / 'law_nav' / 'lib' / 'law_nav' / 'sim').is_file()
+    assert (install / 'law_nav' / 'share' / 'ament_index' / 'resource_index' / 'packages'
+            / 'law_nav').is_file()
+    assert (install / 'law_nav' / 'share' / 'law_nav' / 'msg_docs' / 'README.md').is_file()
+    python = sys.executable
+    sourced = run(['bash', '-c', f'source install/setup.bash && {python} -c "{ROS_RUN}" && '
+                   f'{python} -c "{WHERE}" && env -0'], cwd=tmp_path)
+    executable, module, env = sourced.split('\n', 2)
+    assert executable == str(install / 'law_nav' / 'lib' / 'law_nav' / 'sim')
+    assert module.startswith(str(install))
+    env = dict(kv.split('=', 1) for kv in env.split('\0') if '=' in kv)
+    assert_sim_serves([executable], env)
+
+
+def test_pip_install_into_a_fresh_venv(tmp_path):
+    source = copy_source(tmp_path / 'src')
+    venv = tmp_path / 'venv'
+    run([sys.executable, '-m', 'venv', '--without-pip', str(venv)])
+    python = venv / 'bin' / 'python'
+    site = Path(run([str(python), '-c', 'import sysconfig; print(sysconfig.get_paths()["purelib"])'
+                     ]).strip())
+    # reuse this venv's packages (pip, setuptools, rclpy); addsitedir runs the ROS wheels' .pth
+    (site / 'main_venv.pth').write_text(
+        f'import site; site.addsitedir({sysconfig.get_paths()["purelib"]!r})\n')
+    run([str(python), '-m', 'pip', 'install', '-q', '--disable-pip-version-check', '--no-deps',
+         '--no-build-isolation', '.'], cwd=source)
+    for path in ('bin/sim', 'bin/law-nav', 'share/law_nav/package.xml',
+                 'share/law_nav/msg_docs/README.md',
+                 'share/ament_index/resource_index/packages/law_nav'):
+        assert (venv / path).is_file(), path
+    env = dict(os.environ, AMENT_PREFIX_PATH=str(venv))
+    assert run([str(python), '-c', ROS_RUN], env=env).strip() == str(venv / 'lib/law_nav/sim')
+    assert run([str(python), '-c', WHERE], cwd=tmp_path).startswith(str(site))
+    assert 'replay' in run([str(venv / 'bin' / 'law-nav'), '--help'])
+    assert_sim_serves([str(venv / 'bin' / 'sim')], env)
