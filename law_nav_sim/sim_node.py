@@ -7,17 +7,16 @@ import json
 import math
 import sys
 
-import rclpy
 from geometry_msgs.msg import Pose2D
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from law_nav_sim.episode import Episodes, load, start_pose
+from law_nav_sim.node_main import run_node
 from law_nav_sim.world import WorldError
 
 # /observation, /pose and /episode_end keep their last message for late joiners.
@@ -100,21 +99,7 @@ class SimNode(Node):
 
 def main(args=None):
     """Run the sim until Ctrl-C or SIGTERM; return 1 if the initial parameters are bad."""
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except (WorldError, ParameterException) as e:
-        print(f'sim: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimNode, 'sim', (WorldError, ParameterException), args)
 
 
 if __name__ == '__main__':
