@@ -5,6 +5,8 @@ import sys
 import tempfile
 from contextlib import contextmanager
 
+from conftest import REPO
+
 SIM = [sys.executable, '-m', 'law_nav_sim.sim_node']
 STOP_TIMEOUT = 30
 
@@ -16,7 +18,7 @@ class SimProcess:
         self.log = tempfile.TemporaryFile(mode='w+')
         args = ['--ros-args'] + [a for p in params for a in ('-p', p)] if params else []
         self.proc = subprocess.Popen(list(command) + args, stdout=self.log,
-                                     stderr=subprocess.STDOUT, text=True, env=env)
+                                     stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO)
 
     def output(self):
         self.log.seek(0)
