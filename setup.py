@@ -39,6 +39,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim = law_nav_sim.sim_node:main',
+            'planner = law_nav.planner_node:main',
             'law-nav = law_nav.cli:main',
         ],
     },

@@ -1,0 +1,407 @@
+"""The planner's logic, free of ROS: instructions in, one action at a time out, one outcome each.
+
+``Planner`` runs instructions one after another on a worker thread, in lock-step with the sim: it
+decides an action from the current observation, hands it to ``send_action``, and decides the next
+one only from the observation that answers it (the first with a higher ``seq``). Every instruction
+ends in exactly one outcome dict handed to ``send_outcome`` (schema: ``msg_docs/outcome.md``).
+``law_nav.planner_node`` is a thin ROS adapter around it; any other transport can drive it too.
+"""
+import json
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field, fields
+
+from law_nav import beam_search
+from law_nav.corpus import split_sentences, tokenize
+from law_nav.greedy import MAX_STEPS, SentenceFollower
+from law_nav_sim.world import Pose, WorldError, load_world
+
+DECODERS = ('greedy', 'beam')
+BUSY_POLICIES = ('queue', 'preempt', 'reject')
+POLL = 0.05          # seconds between re-checks of conditions nobody notifies (a /action match)
+QUOTE = 200          # characters of an over-long instruction echoed back in its outcome
+SHOW_UNKNOWN = 5     # unknown words named in a reason
+
+
+def setting(default, about):
+    """A Settings field with its description (the node turns each field into a ROS parameter)."""
+    return field(default=default, metadata={'about': about})
+
+
+@dataclass
+class Settings:
+    """How the planner decodes and schedules; every field is a parameter of the planner node."""
+
+    decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
+                                    '(plan on a copy of the world, execute, replan on mismatch)')
+    beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
+    max_steps: int = setting(MAX_STEPS, 'moves per sentence before giving up on a stop')
+    world: str = setting('', 'world to plan on for decode beam: grid, jelly, l, demo or a map '
+                             "file; '' plans on the world named in the sim's observations")
+    observation_timeout: float = setting(10.0, 'seconds to wait for the sim: for the observation '
+                                               'that answers an action, or for a first one')
+    busy_policy: str = setting('queue', 'what an instruction arriving mid-run does: queue (wait '
+                                        'its turn), preempt (the running one ends preempted) or '
+                                        'reject')
+    queue_size: int = setting(10, 'instructions that may wait (busy_policy queue); more are '
+                                  'rejected')
+    max_chars: int = setting(10_000, 'longer instructions are rejected')
+
+    def problems(self):
+        """Return what is wrong with these settings, as a list of sentences."""
+        wrong = []
+        if self.decode not in DECODERS:
+            wrong.append(f'decode must be one of {", ".join(DECODERS)}, not {self.decode!r}')
+        if self.busy_policy not in BUSY_POLICIES:
+            wrong.append(f'busy_policy must be one of {", ".join(BUSY_POLICIES)}, '
+                         f'not {self.busy_policy!r}')
+        for name, low in (('beam_width', 1), ('max_steps', 1), ('queue_size', 0), ('max_chars', 1)):
+            if getattr(self, name) < low:
+                wrong.append(f'{name} must be at least {low}, not {getattr(self, name)}')
+        if not self.observation_timeout > 0:
+            wrong.append(f'observation_timeout must be positive, not {self.observation_timeout}')
+        return wrong
+
+    @classmethod
+    def descriptions(cls):
+        """Return {name: (default, description)} for every setting."""
+        return {f.name: (f.default, f.metadata['about']) for f in fields(cls)}
+
+
+@dataclass
+class Job:
+    """One instruction: its id and text, and the observation seq it must start from."""
+
+    id: str
+    text: str
+    min_seq: int = 0
+    cancel: str = ''        # set when preempted: the reason
+
+
+@dataclass
+class Run:
+    """What one instruction has done so far."""
+
+    job: Job
+    sentences: list
+    actions: list = field(default_factory=list)
+    poses: list = field(default_factory=list)    # dicts, start first
+    replans: int = 0
+
+
+class Interrupted(Exception):
+    """A run ends early: ``status`` (timeout or preempted) and a reason."""
+
+    def __init__(self, status, reason):
+        """Keep the outcome status and reason."""
+        super().__init__(reason)
+        self.status, self.reason = status, reason
+
+
+def parse_instruction(data, number):
+    """Return (Job, problem) for the data of one /instruction message.
+
+    The data is the instruction text, or a JSON object {"text": str, "id"?: str | int,
+    "min_seq"?: int}. Without an id the instruction is numbered: "1", "2", ...
+    """
+    job = Job(str(number), data)
+    try:
+        message = json.loads(data)
+    except ValueError:
+        return job, ''
+    if not isinstance(message, dict):
+        return job, ''
+    text, ident, min_seq = message.get('text'), message.get('id', job.id), message.get('min_seq', 0)
+    if not isinstance(ident, (str, int)) or isinstance(ident, bool):
+        return job, 'a JSON instruction\'s "id" must be a string or an integer'
+    job.id = str(ident)
+    if not isinstance(text, str):
+        return job, 'a JSON instruction needs "text": a string'
+    if not isinstance(min_seq, int) or isinstance(min_seq, bool):
+        return job, 'a JSON instruction\'s "min_seq" must be an integer'
+    job.text, job.min_seq = text, min_seq
+    return job, ''
+
+
+def count(n, noun):
+    """``n`` and ``noun``, plural unless n is 1: '1 action', '3 actions'."""
+    return f'{n} {noun}' + ('' if n == 1 else 's')
+
+
+def pose_of(observation):
+    """The observation's pose as a Pose."""
+    return Pose(**observation['pose'])
+
+
+def outcome(job, status, reason, actions=(), poses=(), sentences=0, replans=0, max_chars=None):
+    """The /outcome dict for ``job`` (``poses`` are dicts, start first)."""
+    text = job.text if max_chars is None or len(job.text) <= max_chars else \
+        job.text[:QUOTE] + f'... ({len(job.text)} characters)'
+    return {'id': job.id, 'text': text, 'status': status, 'reason': reason,
+            'actions': list(actions), 'poses': list(poses),
+            'final_pose': poses[-1] if poses else None, 'sentences': sentences, 'replans': replans}
+
+
+def plan(policy, world, pose, sentences, beam, max_steps):
+    """Beam-search ``sentences`` from ``pose`` exactly as ``beam_search.follow`` does.
+
+    Return the best hypothesis cut into one (actions, poses) segment per sentence, each segment's
+    poses starting with the pose it begins at. ``max_steps`` is a list: one cap per sentence.
+    """
+    beams = [(beam_search.Hypothesis(0.0, [], [pose]), ())]
+    for tokens, cap in zip(sentences, max_steps):
+        seeds = [h for h, _ in beams]
+        found = beam_search.search_sentence(policy, world, seeds, tokens, beam, cap)
+        beams = [(h, ends + (len(h.actions),)) for h in found for ends in [parent_ends(h, beams)]]
+    best, ends = beams[0]
+    starts = (0,) + ends[:-1]
+    return [(best.actions[a:b], best.poses[a:b + 1]) for a, b in zip(starts, ends)]
+
+
+def parent_ends(hypothesis, seeds):
+    """The sentence ends of the seed ``hypothesis`` grew from: the longest seed that is its prefix.
+
+    Hypotheses carry no sentence boundaries; two seeds can only both be prefixes when one path
+    runs on where the other stopped, and then both readings take the same actions.
+    """
+    matches = [(len(h.actions), ends) for h, ends in seeds
+               if hypothesis.actions[:len(h.actions)] == h.actions]
+    return max(matches)[1]
+
+
+class Planner:
+    """Instructions in, actions out, in lock-step with the sim's observations.
+
+    ``send_action(word)`` publishes one action; ``send_outcome(dict)`` publishes one outcome;
+    ``can_send()`` tells whether the sim listens to actions yet (an action sent before it does is
+    lost); ``log(text)`` reports internal errors. Feed it with ``observe`` and ``instruct`` from
+    any thread; ``close`` stops the worker.
+    """
+
+    def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
+                 log=print):
+        """Check the settings (ValueError) and start the worker thread."""
+        if wrong := settings.problems():
+            raise ValueError('; '.join(wrong))
+        self.policy, self.settings = policy, settings
+        self._send_action, self._send_outcome, self._can_send, self._log = \
+            send_action, send_outcome, can_send, log
+        self._cv = threading.Condition()
+        self._latest = None      # the newest observation
+        self._unanswered = None  # (seq it was decided on, action) for an action still unanswered
+        self._pending = deque()  # jobs waiting (the first is next)
+        self._current = None     # the job running
+        self._count = 0
+        self._closing = False
+        self._worlds = {}
+        self._thread = threading.Thread(target=self._work, name='planner', daemon=True)
+        self._thread.start()
+
+    # -- input -------------------------------------------------------------------------------
+    def observe(self, observation):
+        """Take one /observation dict; older or repeated ones (and non-observations) are ignored.
+
+        A ``reset`` observation with a lower ``seq`` means the sim restarted: it is the new state.
+        """
+        if not isinstance(observation, dict) or not isinstance(observation.get('seq'), int):
+            return
+        with self._cv:
+            latest = self._latest
+            if latest is not None and observation['seq'] <= latest['seq'] and not \
+                    (observation['result'] == 'reset' and observation['seq'] < latest['seq']):
+                return
+            self._latest = observation
+            if self._unanswered is not None and (observation['seq'] > self._unanswered[0]
+                                                 or observation['result'] == 'reset'):
+                self._unanswered = None
+            self._cv.notify_all()
+
+    def instruct(self, data):
+        """Take the data of one /instruction message: run, queue, preempt or reject it."""
+        with self._cv:
+            self._count += 1
+            job, problem = parse_instruction(data, self._count)
+            ended = []
+            if not problem:
+                problem = self._admit(job, ended)
+            if problem:
+                ended.append(outcome(job, 'rejected', problem, max_chars=self.settings.max_chars))
+            self._cv.notify_all()
+        for done in ended:
+            self._send_outcome(done)
+        return job.id
+
+    def _admit(self, job, ended):
+        """Queue ``job`` under the busy policy; return why it is rejected, or ''."""
+        s = self.settings
+        if len(job.text) > s.max_chars:
+            return f'instruction too long: {len(job.text)} characters (max_chars {s.max_chars})'
+        if not split_sentences(job.text):
+            return 'no words to follow: the instruction is empty, blank or has no letters or digits'
+        busy = [j for j in [self._current, *self._pending] if j is not None]
+        if busy and s.busy_policy == 'reject':
+            return f'busy with instruction {busy[0].id} (busy_policy reject)'
+        if busy and s.busy_policy == 'queue' and len(self._pending) >= s.queue_size:
+            return f'queue full: {len(self._pending)} instructions waiting (queue_size {s.queue_size})'
+        if busy and s.busy_policy == 'preempt':
+            for other in busy:
+                other.cancel = f'preempted by instruction {job.id}'
+            while self._pending:   # never started: they end here
+                other = self._pending.popleft()
+                ended.append(outcome(other, 'preempted', other.cancel))
+        self._pending.append(job)
+        return ''
+
+    def close(self, timeout=10.0):
+        """Stop the worker; a running instruction ends without an outcome."""
+        with self._cv:
+            self._closing = True
+            self._cv.notify_all()
+        self._thread.join(timeout)
+
+    # -- the worker --------------------------------------------------------------------------
+    def _work(self):
+        while True:
+            with self._cv:
+                while not self._pending and not self._closing:
+                    self._cv.wait()
+                if self._closing:
+                    return
+                job = self._current = self._pending.popleft()
+            try:
+                done = self._run(job)
+            except Exception as e:   # a bug must not wedge the node: report it and go on
+                self._log(f'instruction {job.id} failed: {type(e).__name__}: {e}')
+                done = outcome(job, 'rejected', f'internal error: {type(e).__name__}: {e}')
+            with self._cv:
+                self._current = None
+            if not self._closing:
+                self._send_outcome(done)
+
+    def _run(self, job):
+        """Follow ``job`` to its end; return its outcome."""
+        sentences = [tokenize(s) for s in split_sentences(job.text)]
+        run = Run(job, sentences)
+        try:
+            observation = self._wait(job, self._is_current(job))
+            run.poses.append(observation['pose'])
+            status, reason = (self._greedy if self.settings.decode == 'greedy' else self._beam)(
+                run, observation)
+        except Interrupted as e:
+            status, reason = e.status, e.reason
+        except WorldError as e:
+            status, reason = 'rejected', f'cannot plan: {e}'
+        return outcome(job, status, reason, run.actions, run.poses, len(sentences), run.replans)
+
+    def _greedy(self, run, observation):
+        capped = []
+        for i, tokens in enumerate(run.sentences):
+            follower = SentenceFollower(self.policy, tokens, self.settings.max_steps)
+            while (action := follower.decide(observation['view'])) not in ('stop', None):
+                observation = self._move(run, action)
+            if action is None:
+                capped.append(i)
+        return self._finish(run, capped)
+
+    def _beam(self, run, observation):
+        s = self.settings
+        world = self._world(s.world or observation['world'])
+        caps = [s.max_steps] * len(run.sentences)   # moves left per sentence
+        first = 0
+        while first < len(run.sentences):
+            segments = plan(self.policy, world, pose_of(observation), run.sentences[first:],
+                            s.beam_width, caps[first:])
+            first, observation = self._execute(run, segments, first, caps, observation)
+        return self._finish(run, [i for i, left in enumerate(caps) if left == 0])
+
+    def _execute(self, run, segments, first, caps, observation):
+        """Execute planned segments (sentences ``first``...) while the sim does what was predicted.
+
+        Return (the sentence to replan from, its observation); past the last one if all went to plan.
+        """
+        for i, (actions, poses) in enumerate(segments, first):
+            for action, predicted in zip(actions, poses[1:]):
+                observation = self._move(run, action)
+                caps[i] -= 1
+                if pose_of(observation) != predicted:
+                    run.replans += 1
+                    return i, observation
+        return len(run.sentences), observation
+
+    def _move(self, run, action):
+        """Execute one move; record it and the pose it led to; return its observation."""
+        observation = self._act(run.job, action)
+        run.actions.append(action)
+        run.poses.append(observation['pose'])
+        return observation
+
+    def _finish(self, run, capped):
+        """Send the final ``stop`` unless the last sentence ran out of moves; return the status."""
+        n = len(run.sentences)
+        if capped:
+            which = ', '.join(str(i + 1) for i in capped)
+            status, reason = 'max_steps', (f'sentence {which} of {n} reached max_steps '
+                                           f'({self.settings.max_steps}) without stopping')
+        else:
+            status, reason = 'stopped', f'stopped after {count(len(run.actions), "action")} ' \
+                                        f'({count(n, "sentence")})'
+        if not capped or capped[-1] != n - 1:
+            self._act(run.job, 'stop')
+        unknown = sorted({t for s in run.sentences for t in s if t not in self.policy.vocab.index})
+        if unknown:
+            shown = ', '.join(repr(w) for w in unknown[:SHOW_UNKNOWN])
+            more = ', ...' if len(unknown) > SHOW_UNKNOWN else ''
+            reason += f'; {count(len(unknown), "word")} unknown to the model: {shown}{more}'
+        return status, reason
+
+    def _world(self, name):
+        if name not in self._worlds:
+            self._worlds[name] = load_world(name)
+        return self._worlds[name]
+
+    # -- lock-step with the sim --------------------------------------------------------------
+    def _is_current(self, job):
+        """A condition: the newest observation answers every action sent and is new enough."""
+        return lambda: self._latest is not None and self._unanswered is None and \
+            self._latest['seq'] >= job.min_seq
+
+    def _act(self, job, action):
+        """Send ``action`` once the sim listens; return the observation that answers it."""
+        self._wait(job, self._can_send, 'match')
+        with self._cv:
+            if job.cancel:
+                raise Interrupted('preempted', job.cancel)
+            self._unanswered = (self._latest['seq'], action)
+        self._send_action(action)
+        observation = self._wait(job, lambda: self._unanswered is None)
+        if observation['result'] == 'reset':
+            raise Interrupted('preempted', f'the sim was reset or restarted mid-run (observation '
+                                           f'seq {observation["seq"]}): the instruction was abandoned')
+        return observation
+
+    def _wait(self, job, done, what='observation'):
+        """Wait until ``done()``, the job is preempted, or the observation timeout; return latest."""
+        timeout = self.settings.observation_timeout
+        deadline = time.monotonic() + timeout
+        with self._cv:
+            while not done():
+                if job.cancel or self._closing:
+                    raise Interrupted('preempted', job.cancel or 'the planner is shutting down')
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise Interrupted('timeout', self._why_waiting(what, job, timeout))
+                self._cv.wait(min(left, POLL))
+            return self._latest
+
+    def _why_waiting(self, what, job, timeout):
+        if what == 'match':
+            return f'the sim did not subscribe to /action within {timeout} s: is it running?'
+        if self._latest is None:
+            return f'no observation on /observation within {timeout} s: is the sim running?'
+        if self._unanswered is not None:
+            seq, action = self._unanswered
+            return (f'no observation answered action {action!r} (sent after observation seq {seq}) '
+                    f'within {timeout} s: is the sim running?')
+        return (f'no observation with seq >= {job.min_seq} (min_seq) within {timeout} s; the '
+                f'latest is seq {self._latest["seq"]}')

@@ -1,0 +1,108 @@
+"""The planner node (``ros2 run law_nav planner``): instructions in, actions out, one outcome each.
+
+Topics and parameters are documented in ``msg_docs/``. The node is a thin adapter: the logic
+(lock-step protocol, decoding, busy policy) is in ``law_nav.planner.Planner``.
+"""
+import json
+import sys
+from dataclasses import fields
+from pathlib import Path
+
+import rclpy
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from law_nav.checkpoint import ModelError, load_policy
+from law_nav.planner import Planner, Settings
+from law_nav_sim.sim_node import ACTION_QOS, LATCHED
+
+# /instruction and /outcome: nothing is dropped while the subscriber keeps up (100 in flight).
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def default_model():
+    """The installed ``share/law_nav/models/default``, else the source checkout's ``models/default``."""
+    try:
+        installed = Path(get_package_share_directory('law_nav')) / 'models' / 'default'
+        if installed.is_dir():
+            return str(installed)
+    except PackageNotFoundError:
+        pass
+    return str(Path(__file__).resolve().parents[1] / 'models' / 'default')
+
+
+class PlannerNode(Node):
+    """Follow ``/instruction`` texts with a trained model: ``/action`` out, ``/outcome`` per text."""
+
+    def __init__(self, **kwargs):
+        """Declare the parameters and load the model; raise ModelError or ValueError if bad."""
+        super().__init__('planner', **kwargs)
+        model = self._declare('model', default_model(),
+                              'folder of member-*.pt files (an ensemble) to decode with')
+        settings = Settings(**{name: self._declare(name, default, about)
+                               for name, (default, about) in Settings.descriptions().items()})
+        policy = load_policy(model)
+        self.action_pub = self.create_publisher(String, 'action', ACTION_QOS)
+        self.outcome_pub = self.create_publisher(String, 'outcome', RELIABLE)
+        self.planner = Planner(policy, settings, self._send_action, self._send_outcome,
+                               can_send=lambda: self.action_pub.get_subscription_count() > 0,
+                               log=self.get_logger().error)
+        self.create_subscription(String, 'observation', self._on_observation, LATCHED)
+        self.create_subscription(String, 'instruction', self._on_instruction, RELIABLE)
+        shown = ', '.join(f'{f.name} {getattr(settings, f.name)!r}' for f in fields(settings))
+        self.get_logger().info(f'ready: model {model} ({policy.model.members} members); {shown}')
+
+    def _declare(self, name, default, about):
+        descriptor = ParameterDescriptor(description=about, read_only=True)
+        return self.declare_parameter(name, default, descriptor).value
+
+    def _on_observation(self, msg):
+        try:
+            self.planner.observe(json.loads(msg.data))
+        except ValueError:
+            self.get_logger().warning(f'ignored an /observation that is not JSON: {msg.data[:80]!r}')
+
+    def _on_instruction(self, msg):
+        job = self.planner.instruct(msg.data)
+        self.get_logger().info(f'instruction {job}: {msg.data[:80]!r}')
+
+    def _send_action(self, action):
+        self.action_pub.publish(String(data=action))
+
+    def _send_outcome(self, outcome):
+        self.outcome_pub.publish(String(data=json.dumps(outcome)))
+        self.get_logger().info(f'instruction {outcome["id"]}: {outcome["status"]}: {outcome["reason"]}')
+
+    def close(self):
+        """Stop the planner's worker thread."""
+        self.planner.close()
+
+
+def main(args=None):
+    """Run the planner until Ctrl-C or SIGTERM; return 1 if the model or parameters are bad."""
+    rclpy.init(args=args)
+    try:
+        node = PlannerNode()
+    except (ModelError, ValueError, ParameterException) as e:
+        print(f'planner: {e}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
