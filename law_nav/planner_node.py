@@ -8,17 +8,16 @@ import sys
 from dataclasses import fields
 from pathlib import Path
 
-import rclpy
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav.checkpoint import ModelError, load_policy
 from law_nav.planner import Planner, Settings
+from law_nav_sim.node_main import run_node
 from law_nav_sim.sim_node import ACTION_QOS, LATCHED
 
 # /instruction and /outcome: nothing is dropped while the subscriber keeps up (100 in flight).
@@ -79,29 +78,15 @@ class PlannerNode(Node):
         self.outcome_pub.publish(String(data=json.dumps(outcome)))
         self.get_logger().info(f'instruction {outcome["id"]}: {outcome["status"]}: {outcome["reason"]}')
 
-    def close(self):
-        """Stop the planner's worker thread."""
+    def destroy_node(self):
+        """Stop the planner's worker thread, then the node."""
         self.planner.close()
+        super().destroy_node()
 
 
 def main(args=None):
     """Run the planner until Ctrl-C or SIGTERM; return 1 if the model or parameters are bad."""
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except (ModelError, ValueError, ParameterException) as e:
-        print(f'planner: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlannerNode, 'planner', (ModelError, ValueError, ParameterException), args)
 
 
 if __name__ == '__main__':
