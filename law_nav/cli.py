@@ -4,6 +4,7 @@ import sys
 
 COMMANDS = {
     'replay': ('law_nav.replay', 'replay every gold action sequence on its map'),
+    'demo': ('law_nav.demo', 'the sim and the planner over DDS, following one instruction'),
 }
 
 

@@ -5,28 +5,35 @@ from contextlib import contextmanager
 
 import rclpy
 from rclpy.context import Context
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav.planner_node import RELIABLE
 from law_nav_sim.drive import TIMEOUT, SimClient
 from law_nav_sim.sim_node import ACTION_QOS
 
+EVERY_OBSERVATION = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 
 class PlannerClient(SimClient):
     """A SimClient that also publishes ``/instruction`` and follows ``/action`` and ``/outcome``.
 
-    ``on_action(word)`` and ``on_observation(dict)`` are called as those messages arrive.
+    ``on_observation(dict)`` is called as each observation arrives.
     """
 
-    def __init__(self, name='law_nav_instruct', on_action=None, on_observation=None, **kwargs):
+    def __init__(self, name='law_nav_instruct', on_observation=None, **kwargs):
         """Create the endpoints (and the sim client's)."""
         super().__init__(name, **kwargs)
         self.outcomes = {}    # id -> outcome dict
         self.actions = []     # every action word seen on /action
-        self.on_action, self.on_observation = on_action, on_observation
+        self.on_observation = on_observation
         self.instruction_pub = self.create_publisher(String, 'instruction', RELIABLE)
         self.outcome_sub = self.create_subscription(String, 'outcome', self._on_outcome, RELIABLE)
         self.action_sub = self.create_subscription(String, 'action', self._on_action, ACTION_QOS)
+        if on_observation:   # every observation, even when callbacks fall behind
+            self.create_subscription(String, 'observation', lambda m: on_observation(json.loads(m.data)),
+                                     EVERY_OBSERVATION)
 
     def _on_outcome(self, msg):
         outcome = json.loads(msg.data)
@@ -34,13 +41,7 @@ class PlannerClient(SimClient):
 
     def _on_action(self, msg):
         self.actions.append(msg.data)
-        if self.on_action:
-            self.on_action(msg.data)
 
-    def _on_observation(self, msg):
-        super()._on_observation(msg)
-        if self.on_observation:
-            self.on_observation(self.observation)
 
     def wait_planner(self, timeout=TIMEOUT):
         """Wait until the planner subscribes to instructions and publishes outcomes and actions."""

@@ -1,0 +1,147 @@
+"""``law-nav demo``: the sim and the planner as two processes over DDS, following one instruction.
+
+Prints each action and the observation that answers it as they happen, then the outcome (with
+--json, the outcome as one JSON object on the last line). Both processes are stopped before it exits.
+"""
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+
+from law_nav import corpus
+from law_nav.planner_client import planner_client
+from law_nav_sim.sim_node import DEFAULT_START
+from law_nav_sim.world import CORPUS_WORLDS, WorldError, load_world
+
+DEMO_INSTRUCTION = 'go forward two segments to the lamp'
+HEADING = {0: 'north', 90: 'east', 180: 'south', 270: 'west'}
+STARTUP = 120.0    # seconds for both processes to come up (importing torch on a busy machine)
+STOP = 15.0        # seconds a child gets to exit after Ctrl-C
+
+
+def scenario(world, start, instruction):
+    """Fill in the start pose and instruction the user left out; return (world, start, text).
+
+    The demo world has its own; a corpus world takes its first single-sentence example's.
+    """
+    if world.lower() in CORPUS_WORLDS:
+        example = next(e for e in corpus.load_single() if e.map == world.lower())
+        default_start, default_text = list(example.start), example.text
+    elif world == 'demo':
+        default_start, default_text = DEFAULT_START, DEMO_INSTRUCTION
+    else:
+        default_start, default_text = [*min(load_world(world).items), 0], DEMO_INSTRUCTION
+    return world, list(start or default_start), instruction or default_text
+
+
+def describe(pose):
+    """'(2, 0) facing east' for a pose dict."""
+    return f'({pose["x"]}, {pose["y"]}) facing {HEADING.get(pose["heading"], pose["heading"])}'
+
+
+def show_observation(observation):
+    """Print one observation as a line, after the action it answers."""
+    item, action = observation['view']['item'], observation['last_action']
+    print((f'action: {action} -> ' if action else '') + f'observation {observation["seq"]}: '
+          f'{describe(observation["pose"])}, {observation["result"]}'
+          + (f', at the {item}' if item else ''), flush=True)
+
+
+class Child:
+    """A child process (sim or planner) with its output in a temporary file."""
+
+    def __init__(self, name, module, params):
+        """Start ``python -m module --ros-args -p ...``."""
+        self.name, self.log = name, tempfile.TemporaryFile(mode='w+')
+        args = [a for p in params for a in ('-p', p)]
+        self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *args],
+                                     stdout=self.log, stderr=subprocess.STDOUT, text=True)
+
+    def check(self):
+        """Raise RuntimeError with the child's output if it has exited."""
+        if self.proc.poll() is not None:
+            self.log.seek(0)
+            raise RuntimeError(f'the {self.name} exited with status {self.proc.returncode}:\n'
+                               + self.log.read().strip())
+
+    def stop(self):
+        """Interrupt the child (Ctrl-C), then kill it if it does not exit in time."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.wait(STOP)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self.log.close()
+
+
+def isolate():
+    """Keep DDS discovery on this host, and on a domain of its own unless one is set."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+
+
+def run(world, start, text, planner_params, timeout=STARTUP):
+    """Start both processes, follow ``text`` and return its outcome (RuntimeError, TimeoutError)."""
+    children = [Child('sim', 'law_nav_sim.sim_node',
+                      [f'world:={world}', f'start:=[{",".join(map(str, start))}]']),
+                Child('planner', 'law_nav.planner_node', planner_params)]
+
+    def alive():
+        for child in children:
+            child.check()
+        return True
+
+    try:
+        with planner_client('law_nav_demo', on_observation=show_observation) as client:
+            client.spin_until(lambda: alive() and client.observation is not None,
+                              'observation from the sim', timeout)
+            client.wait_planner(timeout)
+            print(f'instruction: {text}', flush=True)
+            ident = client.send(text, 'demo')
+            client.spin_until(lambda: alive() and ident in client.outcomes, 'outcome', timeout)
+            return client.outcomes[ident]
+    finally:
+        for child in children:
+            child.stop()
+
+
+def main(argv=None, prog='law-nav demo'):
+    """Run the demo; exit status 0 if the planner stopped (or ran out of steps), else 1."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__)
+    parser.add_argument('--world', default='demo',
+                        help='demo (default), grid, jelly, l (SAIL corpus) or a map file')
+    parser.add_argument('--start', type=int, nargs=3, metavar=('X', 'Y', 'HEADING'),
+                        help='start pose (default: the world\'s demo start)')
+    parser.add_argument('--instruction', help=f'the text to follow (default on the demo world: '
+                                              f'"{DEMO_INSTRUCTION}")')
+    parser.add_argument('--model', help='model folder (default: the shipped models/default)')
+    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy')
+    parser.add_argument('--json', action='store_true',
+                        help='print the outcome as one JSON object on the last line')
+    args = parser.parse_args(argv)
+    try:
+        world, start, text = scenario(args.world, args.start, args.instruction)
+    except (WorldError, StopIteration) as e:
+        parser.exit(1, f'{prog}: {e or "no corpus example on that map"}\n')
+    isolate()
+    print(f'{prog}: world {world}, start {describe(dict(zip(("x", "y", "heading"), start)))}, '
+          f'ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}; starting the sim and the planner',
+          flush=True)
+    params = [f'decode:={args.decode}'] + ([f'model:={args.model}'] if args.model else [])
+    try:
+        outcome = run(world, start, text, params)
+    except (RuntimeError, TimeoutError) as e:
+        parser.exit(1, f'{prog}: {e}\n')
+    except KeyboardInterrupt:
+        return 130
+    final = describe(outcome['final_pose']) if outcome['final_pose'] else 'none'
+    print(f'outcome: {outcome["status"]}: {outcome["reason"]}; actions '
+          f'{" ".join(outcome["actions"]) or "(none)"}; final pose {final}', flush=True)
+    if args.json:
+        print(json.dumps(outcome), flush=True)
+    return 0 if outcome['status'] in ('stopped', 'max_steps') else 1
