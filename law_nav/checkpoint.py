@@ -1,7 +1,10 @@
-"""Model files: one ``member-NN.pt`` per ensemble member, weights stored in fp16.
+"""Model files: one ``member-NN.pt`` per ensemble member, weight matrices stored in int8.
 
 A file holds a plain dict {format, config, vocab, state, meta} and is read with
 ``torch.load(..., weights_only=True)``: nothing is unpickled beyond tensors and builtins.
+Each weight matrix W (members, rows, cols) is stored as int8 q with one fp16 scale per column,
+W ~ q * absmax_col(W) / 127 (half the size of fp16: 70 members fit in 40 MB); small tensors
+(biases) stay fp16. ``int8=False`` stores everything in fp16.
 """
 from pathlib import Path
 
@@ -10,16 +13,29 @@ import torch
 from law_nav.model import LAW, Config
 from law_nav.policy import Policy, Vocabulary
 
-FORMAT = 'law_nav/member-1'
+FORMAT = 'law_nav/member-2'
+SMALL = 1024   # tensors with fewer elements are kept in fp16
 
 
 class ModelError(RuntimeError):
     """A model folder or file that cannot be used."""
 
 
-def save_member(path, model, m, vocab, meta=None):
+def quantize(w):
+    """Return {'int8': q, 'scale': s} with w ~ q * s, one scale per column (the last dim)."""
+    scale = (w.abs().amax(-2, keepdim=True) / 127).clamp_min(1e-12)
+    return {'int8': torch.round(w / scale).to(torch.int8), 'scale': scale.half()}
+
+
+def dequantize(v):
+    """Invert ``quantize`` (or widen an fp16 tensor) to float32."""
+    return v['int8'].float() * v['scale'].float() if isinstance(v, dict) else v.float()
+
+
+def save_member(path, model, m, vocab, meta=None, int8=True):
     """Write member ``m`` of ``model`` to ``path``."""
-    state = {k: v.half() for k, v in model.member_state(m).items()}
+    state = {k: quantize(v) if int8 and v.numel() >= SMALL else v.half()
+             for k, v in model.member_state(m).items()}
     torch.save({'format': FORMAT, 'config': model.config.to_dict(), 'vocab': vocab.words[2:],
                 'state': state, 'meta': dict(meta or {})}, path)
 
@@ -34,12 +50,16 @@ def load_member(path):
         raise ModelError(f'{path}: not a law_nav model file ({type(e).__name__}: {e})') from None
     if not isinstance(blob, dict) or blob.get('format') != FORMAT:
         raise ModelError(f'{path}: not a law_nav model file (expected format {FORMAT})')
-    return Config(**blob['config']), blob['vocab'], blob['state'], blob['meta']
+    try:
+        state = {k: dequantize(v) for k, v in blob['state'].items()}
+    except (KeyError, AttributeError, TypeError) as e:
+        raise ModelError(f'{path}: malformed weights ({type(e).__name__}: {e})') from None
+    return Config(**blob['config']), blob['vocab'], state, blob['meta']
 
 
-def load_policy(folder):
-    """Load every ``member-*.pt`` in ``folder`` as one batched ensemble Policy."""
-    files = sorted(Path(folder).glob('member-*.pt'))
+def load_policy(folder, members=None):
+    """Load every ``member-*.pt`` in ``folder`` (or the first ``members``) as one batched Policy."""
+    files = sorted(Path(folder).glob('member-*.pt'))[:members]
     if not files:
         raise ModelError(f'no member-*.pt model files in {folder}')
     members = [load_member(f) for f in files]

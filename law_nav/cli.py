@@ -5,6 +5,10 @@ import sys
 COMMANDS = {
     'replay': ('law_nav.replay', 'replay every gold action sequence on its map'),
     'demo': ('law_nav.demo', 'the sim and the planner over DDS, following one instruction'),
+    'train': ('law_nav.train', 'train an ensemble on one fold'),
+    'evaluate': ('law_nav.evaluate', 'decode a test set with trained models and score it'),
+    'report': ('law_nav.report', 'regenerate docs/RESULTS.md from the shipped models'),
+    'bench': ('law_nav.bench', 'time training and decoding'),
 }
 
 

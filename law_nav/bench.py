@@ -1,0 +1,106 @@
+"""``law-nav bench``: training time per fold and decoding throughput, measured in one run.
+
+train   one epoch per fold of one model (M = 1) and of the batched ensemble (M = members),
+extrapolated to the shipped number of epochs; the ratio is 10 separate models / 1 batch.
+decode  sentences per second, greedy and beam, for member-00 alone and for the ensemble.
+loop    the batched ensemble against a Python loop over its members (same greedy decoding),
+as a ratio of times on the same sentences.
+"""
+import argparse
+import json
+import time
+
+import torch
+
+from law_nav import beam_search, corpus, evaluate, greedy, train
+from law_nav.checkpoint import load_policy
+from law_nav.model import LAW
+from law_nav.policy import Policy
+
+
+class LoopPolicy(Policy):
+    """The same ensemble rule computed member by member in a Python loop (the slow reference)."""
+
+    def __init__(self, policy):
+        """Split ``policy``'s M-member model into M single-member policies."""
+        m = policy.model
+        self.parts = [Policy(LAW.stack(m.config, [m.member_state(i)]), policy.vocab)
+                      for i in range(m.members)]
+        super().__init__(m, policy.vocab)
+
+    def encode(self, tokens):
+        """Encode once per member."""
+        return [p.encode(tokens) for p in self.parts]
+
+    def start(self, sentences, batch=1):
+        """One start state per member."""
+        return [p.start(s, batch) for p, s in zip(self.parts, sentences)]
+
+    def step(self, sentences, states, observations):
+        """Step every member and average the probabilities."""
+        out = [p.step(s, st, observations) for p, s, st in zip(self.parts, sentences, states)]
+        return torch.stack([probs for probs, _ in out]).mean(0), [st for _, st in out]
+
+
+def bench_train(epochs, members, batch, folds=train.MAPS):
+    """Seconds for one training epoch per fold, for 1 model and for the batched ensemble."""
+    out = {}
+    for name in folds:
+        tr, va = train.fold_data('vdev', name, seed=0)
+        row = {}
+        for m in (1, members):
+            t0 = time.time()
+            train.train(tr, va, {}, members=m, epochs=1, batch=batch, progress=False)
+            row[f'epoch_seconds_M{m}'] = time.time() - t0
+        row['fold_minutes_one_model'] = row['epoch_seconds_M1'] * epochs / 60
+        row['fold_minutes_ensemble'] = row[f'epoch_seconds_M{members}'] * epochs / 60
+        row['ensemble_speedup'] = members * row['epoch_seconds_M1'] / row[f'epoch_seconds_M{members}']
+        out[name] = row
+    return out
+
+
+def decode_rate(policy, examples, decode):
+    """Sentences per second for ``decode`` over ``examples``."""
+    t0 = time.time()
+    for e, sentences in examples:
+        if decode == 'beam':
+            beam_search.follow(policy, corpus.world(e.map), e.start, sentences, beam=10)
+        else:
+            greedy.follow(policy, corpus.world(e.map), e.start, sentences)
+    return len(examples) / (time.time() - t0)
+
+
+def bench_decode(models, n):
+    """Throughput of greedy and beam, member-00 and the ensemble, and the loop ratio."""
+    name = train.MAPS[0]
+    examples = evaluate.test_examples('single', name)[:n]
+    folder = evaluate.fold_folder(models, name)
+    ensemble, one = load_policy(folder), load_policy(folder, members=1)
+    out = {f'{decode}_{label}_sentences_per_second': decode_rate(p, examples, decode)
+           for decode in ('greedy', 'beam') for label, p in (('one_model', one), ('ensemble', ensemble))}
+    loop = decode_rate(LoopPolicy(ensemble), examples, 'greedy')
+    batched = decode_rate(ensemble, examples, 'greedy')
+    out.update({'members': ensemble.model.members, 'sentences': len(examples), 'map': name,
+                'loop_greedy_sentences_per_second': loop, 'batched_greedy_sentences_per_second': batched,
+                'batched_over_loop_speedup': batched / loop})
+    return out
+
+
+def main(argv=None, prog='law-nav bench'):
+    """Print one JSON object with the measurements."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--models', default='models/vdev', help='per-map model folders to decode with')
+    parser.add_argument('--sentences', type=int, default=200, help='sentences to decode')
+    parser.add_argument('--epochs', type=int, default=25, help='epochs to extrapolate a fold to')
+    parser.add_argument('--members', type=int, default=10)
+    parser.add_argument('--batch', type=int, default=8)
+    parser.add_argument('--skip-train', action='store_true')
+    parser.add_argument('--threads', type=int, default=1)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    result = {'threads': args.threads, 'decode': bench_decode(args.models, args.sentences)}
+    if not args.skip_train:
+        result['train'] = bench_train(args.epochs, args.members, args.batch)
+    print(json.dumps(result, indent=1))
+    return 0

@@ -1,0 +1,127 @@
+"""``law-nav evaluate``: decode held-out instructions with trained ensembles and score them.
+
+``--models DIR`` holds one folder per held-out map (``DIR/grid``, ``DIR/jelly``, ``DIR/l``); each
+test map is decoded by the models that never saw it, and scores are size-weighted over the folds
+(Mei et al. 2016). A DIR that itself holds ``member-*.pt`` files decodes every map.
+  single  each sentence of SingleSentence.xml from its start pose; success = final x, y and heading
+          equal the gold final pose.
+  multi   each paragraph of Paragraph.xml that has sentences (702 of 706), sentence by sentence from
+          the paragraph's start pose; success = final x, y equal its gold path's final x, y.
+``within``: the fraction whose final node is at most d halls from the gold final node (Table 3).
+"""
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from law_nav import beam_search, corpus, greedy, train
+from law_nav.checkpoint import ModelError, load_policy
+from law_nav_sim.world import WorldError
+
+DISTANCES = (0, 1, 2, 3)
+
+
+def test_examples(task, name):
+    """The single sentences or (non-empty) paragraphs of map ``name``, each with its sentences."""
+    sentences = {e.id: e for e in corpus.load_single()}
+    if task == 'single':
+        return [(e, [e.tokens]) for e in sentences.values() if e.map == name]
+    return [(p, [sentences[i].tokens for i in p.sentence_ids])
+            for p in corpus.load_paragraphs() if p.map == name and p.sentence_ids]
+
+
+def success(task, final, goal):
+    """Single: the exact pose; multi: the cell only."""
+    return tuple(final) == tuple(goal) if task == 'single' else tuple(final[:2]) == tuple(goal[:2])
+
+
+def score(results):
+    """Aggregate [(example, task, final pose)] into n, accuracy, per_map and within."""
+    per_map = {}
+    for e, task, final in results:
+        per_map.setdefault(e.map, []).append(success(task, final, e.goal))
+    hops = [corpus.world(e.map).hops(final, e.goal) for e, _, final in results]
+    n = len(results)
+    return {'n': n,
+            'accuracy': sum(map(sum, per_map.values())) / n if n else 0.0,
+            'per_map': {m: {'n': len(v), 'accuracy': sum(v) / len(v)} for m, v in sorted(per_map.items())},
+            'within': {str(d): sum(h <= d for h in hops) / n if n else 0.0 for d in DISTANCES}}
+
+
+def fold_folder(models, name):
+    """The model folder that decodes map ``name``."""
+    models = Path(models)
+    return models if any(models.glob('member-*.pt')) else models / name
+
+
+def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None, members=None,
+             predictions=None):
+    """Decode and score; write one JSON line per example to the file object ``predictions``."""
+    results, t0 = [], time.time()
+    for name in maps:
+        policy = load_policy(fold_folder(models, name), members)
+        world = corpus.world(name)
+        for e, sentences in test_examples(task, name)[:limit]:
+            if decode == 'beam':
+                actions, poses = beam_search.follow(policy, world, e.start, sentences, beam)
+            else:
+                actions, poses = greedy.follow(policy, world, e.start, sentences)
+            results.append((e, task, poses[-1]))
+            if predictions is not None:
+                predictions.write(json.dumps({'id': e.id, 'map': name, 'task': task, 'actions': actions,
+                                              'final_pose': list(poses[-1])}) + '\n')
+    seconds = time.time() - t0
+    return {**score(results), 'task': task, 'decode': decode, 'beam': beam if decode == 'beam' else 1,
+            'members': members, 'models': str(models), 'seconds': seconds}
+
+
+def member_accuracies(models, maps=train.MAPS):
+    """Greedy single-sentence accuracy of every member alone, size-weighted over the folds (M,)."""
+    table, correct, n = train.Table(), 0, 0
+    for name in maps:
+        policy = load_policy(fold_folder(models, name))
+        data = train.Data([e for e, _ in test_examples('single', name)], policy.vocab, table)
+        M, B = policy.model.members, len(data)
+        rows = train.greedy_rows(policy.model, table, data.tokens.expand(M, B, -1),
+                                 data.lengths.expand(M, B), data.start.expand(M, B))
+        correct, n = correct + (rows == data.goal).sum(1), n + B
+    return (correct / n).tolist()
+
+
+def main(argv=None, prog='law-nav evaluate'):
+    """Print the scores (one JSON object with --json)."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--models', required=True, help='folder of per-map model folders')
+    parser.add_argument('--task', choices=('single', 'multi'), default='single')
+    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy')
+    parser.add_argument('--beam', type=int, default=10, help='beam width (--decode beam)')
+    parser.add_argument('--map', choices=train.MAPS, action='append', help='only this test map (repeatable)')
+    parser.add_argument('--limit', type=int, help='only the first N examples of each map')
+    parser.add_argument('--members', type=int, help='use only the first K members of each ensemble')
+    parser.add_argument('--predictions', help='write JSON lines {id, map, task, actions, final_pose}')
+    parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
+    parser.add_argument('--json', action='store_true', help='print one JSON object')
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    out = open(args.predictions, 'w') if args.predictions else None
+    try:
+        report = evaluate(args.models, args.task, args.decode, args.beam, args.map or train.MAPS, args.limit,
+                          args.members, out)
+    except (ModelError, WorldError) as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        return 1
+    finally:
+        if out is not None:
+            out.close()
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(f'{args.task} {args.decode}: accuracy {100 * report["accuracy"]:.2f} on {report["n"]}')
+        for m, r in report['per_map'].items():
+            print(f'  {m}: {100 * r["accuracy"]:.2f} on {r["n"]}')
+        print('  within ' + ' '.join(f'{d}: {100 * v:.2f}' for d, v in report['within'].items()))
+    return 0

@@ -1,0 +1,270 @@
+"""``law-nav train``: fit an M-member ensemble as one batched model (NLL, Adam, dropout, early stopping).
+
+Protocols (folds by map, Mei et al. 2016, "Training Details"):
+  vdev     hold out one map; the two training maps are split 90/10 into train/validation BY
+           PARAGRAPH (seeded), so repeated sentences of one paragraph never straddle the split.
+  vtest    hold out one map; train on all of both other maps; pick the stopping epoch on the test map.
+  default  train on all three maps with a 90/10 paragraph split (the planner's default models).
+Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
+validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged.
+"""
+import argparse
+import json
+import random
+import sys
+import time
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+
+from law_nav import corpus
+from law_nav.checkpoint import save_member
+from law_nav.features import featurize
+from law_nav.greedy import MAX_STEPS
+from law_nav.model import ACTIONS, LAW, Config
+from law_nav.policy import Vocabulary
+from law_nav_sim.observation import observe
+from law_nav_sim.world import HEADINGS, Pose
+
+MAPS = ('grid', 'jelly', 'l')
+PROTOCOLS = ('vdev', 'vtest', 'default')
+FORWARD, STOP = ACTIONS.index('forward'), ACTIONS.index('stop')
+BLOCKED = 6 + 17    # index of the forward-blocked flag in the 78 features
+
+
+def paragraph_of(example):
+    """The paragraph (instruction file) a sentence id belongs to: '12-3' -> '12'."""
+    return example.id.split('-')[0]
+
+
+def split_by_paragraph(examples, seed, fraction=0.1):
+    """Split into (train, validation) so that every paragraph falls wholly on one side."""
+    paragraphs = sorted({paragraph_of(e) for e in examples}, key=int)
+    random.Random(seed).shuffle(paragraphs)
+    held = set(paragraphs[:round(fraction * len(paragraphs))])
+    return ([e for e in examples if paragraph_of(e) not in held],
+            [e for e in examples if paragraph_of(e) in held])
+
+
+def fold_data(protocol, held_out, seed, policy='right'):
+    """Return (train, validation) single-sentence examples with legal gold actions."""
+    usable = [e for e in corpus.load_single(policy) if e.actions is not None]
+    if protocol == 'default':
+        return split_by_paragraph(usable, seed)
+    train = [e for e in usable if e.map != held_out]
+    if protocol == 'vtest':
+        return train, [e for e in usable if e.map == held_out]
+    return split_by_paragraph(train, seed)
+
+
+class Table:
+    """Every (map, x, y, heading) as a row: its 78 features and the row each action leads to."""
+
+    def __init__(self, maps=MAPS):
+        """Featurize all poses of ``maps`` once (400 rows for the corpus)."""
+        self.row, poses = {}, []
+        for name in maps:
+            for (x, y) in sorted(corpus.world(name).items):
+                for h in HEADINGS:
+                    self.row[(name, x, y, h)] = len(poses)
+                    poses.append((name, Pose(x, y, h)))
+        self.poses = poses
+        self.features = torch.tensor([featurize(observe(corpus.world(n), p)) for n, p in poses])
+        nxt = [[self.row[(n, *corpus.world(n).step(p, a)[0])] for a in ACTIONS] for n, p in poses]
+        self.next = torch.tensor(nxt)
+
+    def index(self, name, pose):
+        """Row of ``pose`` on map ``name``."""
+        return self.row[(name, *pose)]
+
+
+class Data:
+    """Examples as padded tensors: word ids (D, N), lengths (D,), pose rows and gold actions (D, T)."""
+
+    def __init__(self, examples, vocab, table):
+        """Pad every example; gold actions are -1 past the end (and everywhere if the path is illegal)."""
+        ids = [vocab.ids(e.tokens) for e in examples]
+        N, T = max(map(len, ids)), max(len(e.path) for e in examples)
+        self.examples = list(examples)
+        self.tokens = torch.tensor([i + [0] * (N - len(i)) for i in ids])
+        self.lengths = torch.tensor([len(i) for i in ids])
+        self.rows = torch.tensor([[table.index(e.map, p) for p in e.path] + [0] * (T - len(e.path))
+                                  for e in examples])
+        gold = [[ACTIONS.index(a) for a in e.actions or []] for e in examples]
+        self.targets = torch.tensor([g + [-1] * (T - len(g)) for g in gold])
+        self.start = self.rows[:, 0]
+        self.goal = torch.tensor([table.index(e.map, e.goal) for e in examples])
+
+    def __len__(self):
+        """Number of examples."""
+        return len(self.examples)
+
+    def bucketed(self, members, batch, generator):
+        """One epoch of (M, B) index batches: every member sees every example once, in its own order.
+
+        Examples are sorted by (actions, words // 4) with per-member random tie-breaks and cut into
+        batches, so a step's M x B sentences have similar lengths (little padding); the batch order is
+        shuffled. Members draw different examples wherever lengths tie.
+        """
+        steps = -(-len(self) // batch)
+        key = (self.targets >= 0).sum(1) * 64 + self.lengths // 4
+        orders = []
+        for _ in range(members):
+            tie = torch.rand(len(self), generator=generator)
+            order = torch.argsort(key + tie)
+            orders.append(torch.cat([order, order[:steps * batch - len(self)]]))
+        index = torch.stack(orders).view(members, steps, batch)
+        return [index[:, s] for s in torch.randperm(steps, generator=generator).tolist()]
+
+    def batch(self, index, unk_rate=0.0, generator=None):
+        """Gather examples ``index`` (M, B), trimmed to the longest; word dropout replaces ids by <unk>."""
+        lengths = self.lengths[index]
+        tokens = self.tokens[index][..., :int(lengths.max())]
+        if unk_rate:
+            drop = torch.rand(tokens.shape, generator=generator) < unk_rate
+            tokens = torch.where(drop & (tokens > 0), torch.ones_like(tokens), tokens)
+        targets = self.targets[index]
+        T = int((targets >= 0).sum(-1).max())
+        return tokens, lengths, self.rows[index][..., :T], targets[..., :T]
+
+
+def loss_per_member(model, table, tokens, lengths, rows, targets):
+    """Mean NLL of the gold action over each member's real steps, -log P(a*_t | y_t, x_1:N) (M,)."""
+    logits = model(tokens, lengths, table.features[rows])
+    nll = F.cross_entropy(logits.flatten(0, 2), targets.flatten().clamp(min=0), reduction='none')
+    real = (targets >= 0).flatten(1).float()
+    return (nll.view_as(real) * real).sum(1) / real.sum(1)
+
+
+@torch.no_grad()
+def greedy_rows(model, table, tokens, lengths, start, max_steps=MAX_STEPS):
+    """Each member walks greedily on its own; return final rows (M, B) (as ``greedy.follow`` does)."""
+    memory = model.encode(tokens, lengths)
+    state = model.initial_state(memory)
+    rows, final = start.clone(), start.clone()
+    live = torch.arange(start.shape[1])            # batch columns where some member still walks
+    done = torch.zeros_like(start, dtype=torch.bool)
+    for _ in range(max_steps):
+        y = table.features[rows]
+        q, state = model.step(memory, state, y)
+        q[..., FORWARD] = q[..., FORWARD].masked_fill(y[..., BLOCKED] > 0, -float('inf'))
+        action = q.argmax(-1)
+        done |= action == STOP
+        rows = torch.where(done, rows, table.next[rows, action])
+        final[:, live] = rows
+        keep = ~done.all(0)
+        if not keep.any():
+            break
+        live, rows, done = live[keep], rows[:, keep], done[:, keep]
+        memory, state = memory.select(keep), tuple(s[:, keep] for s in state)
+    return final
+
+
+def accuracy_per_member(model, table, data, members):
+    """Greedy single-sentence accuracy of each member on ``data`` (final x, y and heading exact)."""
+    model.eval()
+    B = len(data)
+    lengths = data.lengths.expand(members, B)
+    rows = greedy_rows(model, table, data.tokens.expand(members, B, -1), lengths,
+                       data.start.expand(members, B))
+    model.train()
+    return (rows == data.goal).float().mean(1)
+
+
+def train(train_set, valid_set, config, members=10, epochs=40, batch=32, lr=1e-3, weight_decay=0.0,
+          unk_rate=0.0, seed=0, log=None, progress=True):
+    """Train; return (model holding each member's best epoch, vocabulary, per-member meta)."""
+    torch.manual_seed(seed)
+    g = torch.Generator().manual_seed(seed)
+    vocab = Vocabulary.build(e.tokens for e in train_set)
+    config = Config(**{**config, 'vocab_size': len(vocab)})
+    table = Table()
+    data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
+    model = LAW(config, members).train()
+    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+    best = [-1.0] * members
+    best_state = {k: v.clone() for k, v in model.state_dict().items()}
+    meta = [{} for _ in range(members)]
+    for epoch in range(1, epochs + 1):
+        t0, total = time.time(), 0.0
+        batches = data.bucketed(members, batch, g)
+        steps = len(batches)
+        for s, index in enumerate(batches):
+            loss = loss_per_member(model, table, *data.batch(index, unk_rate, g)).sum()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += loss.item() / members
+            if progress:
+                print(f'\repoch {epoch} {s + 1}/{steps} loss {total / (s + 1):.4f}', end='', file=sys.stderr)
+        train_time = time.time() - t0
+        acc = accuracy_per_member(model, table, valid, members).tolist()
+        for m, a in enumerate(acc):
+            if a > best[m]:
+                best[m] = a
+                state = model.state_dict()
+                for k in best_state:
+                    best_state[k][m] = state[k][m]
+                meta[m] = {'epoch': epoch, 'valid_accuracy': a}
+        record = {'epoch': epoch, 'loss': total / steps, 'valid_accuracy': sum(acc) / members,
+                  'valid_accuracy_members': acc, 'train_seconds': train_time,
+                  'seconds': time.time() - t0}
+        if progress:
+            print(f'\repoch {epoch} loss {record["loss"]:.4f} valid {record["valid_accuracy"]:.4f} '
+                  f'({record["seconds"]:.1f}s)', file=sys.stderr)
+        if log is not None:
+            log.write(json.dumps(record) + '\n')
+            log.flush()
+    model.load_state_dict(best_state)
+    return model, vocab, meta
+
+
+def main(argv=None, prog='law-nav train'):
+    """Train one fold and write ``member-NN.pt`` files and ``train.jsonl`` into --out."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--protocol', choices=PROTOCOLS, default='vdev')
+    parser.add_argument('--held-out', choices=MAPS, help='test map (vdev, vtest)')
+    parser.add_argument('--out', required=True, help='folder for member-NN.pt and train.jsonl')
+    parser.add_argument('--members', type=int, default=10)
+    parser.add_argument('--epochs', type=int, default=40)
+    parser.add_argument('--batch', type=int, default=32, help='examples per member per step')
+    parser.add_argument('--lr', type=float, default=1e-3)
+    parser.add_argument('--weight-decay', type=float, default=0.0)
+    parser.add_argument('--unk-rate', type=float, default=0.0, help='word dropout rate')
+    parser.add_argument('--dropout', type=float, default=0.2)
+    parser.add_argument('--hidden', type=int, default=100)
+    parser.add_argument('--emb', type=int, default=100)
+    parser.add_argument('--aligner', default='multi', choices=('multi', 'high', 'none'))
+    parser.add_argument('--encoder', default='bi', choices=('bi', 'uni', 'none'))
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--limit', type=int, help='use only the first N train/validation examples')
+    parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
+    parser.add_argument('--quiet', action='store_true', help='no progress bar')
+    args = parser.parse_args(argv)
+    if args.protocol != 'default' and args.held_out is None:
+        parser.error(f'--held-out is required for --protocol {args.protocol}')
+    torch.set_num_threads(args.threads)
+    train_set, valid_set = fold_data(args.protocol, args.held_out, args.seed)
+    if args.limit:
+        train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
+    config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
+              'aligner': args.aligner, 'encoder': args.encoder}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob('member-*.pt'):
+        old.unlink()
+    t0 = time.time()
+    with open(out / 'train.jsonl', 'w') as log:
+        model, vocab, meta = train(train_set, valid_set, config, args.members, args.epochs, args.batch,
+                                   args.lr, args.weight_decay, args.unk_rate, args.seed, log,
+                                   not args.quiet)
+    fold = {'protocol': args.protocol, 'held_out': args.held_out, 'train': len(train_set),
+            'validation': len(valid_set), 'train_seconds': time.time() - t0,
+            'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}
+    for m in range(args.members):
+        save_member(out / f'member-{m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
+    print(json.dumps({k: fold[k] for k in ('protocol', 'held_out', 'train', 'validation', 'train_seconds')}
+                     | {'valid_accuracy': [m_['valid_accuracy'] for m_ in meta]}))
+    return 0

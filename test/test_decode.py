@@ -1,0 +1,72 @@
+"""Decoders: beam width 1 equals greedy, walls are never entered, batched greedy equals greedy.follow."""
+import torch
+from conftest import needs_corpus
+
+from law_nav import beam_search, corpus, greedy
+from law_nav.model import LAW, Config
+from law_nav.policy import Policy, Vocabulary
+
+SENTENCES = [['go', 'forward', 'twice'], ['turn', 'left'], ['walk', 'to', 'the', 'chair', 'and', 'stop']]
+
+
+def policy(members=1, seed=0):
+    torch.manual_seed(seed)
+    vocab = Vocabulary(['go', 'forward', 'twice', 'turn', 'left', 'walk', 'to', 'the', 'chair', 'stop'])
+    return Policy(LAW(Config(vocab_size=len(vocab), emb=8, hidden=8), members), vocab)
+
+
+@needs_corpus
+def test_beam_width_one_is_greedy():
+    for seed in range(4):
+        p = policy(members=2, seed=seed)
+        for name in ('grid', 'l'):
+            world = corpus.world(name)
+            start = next(e.start for e in corpus.load_single() if e.map == name)
+            for sentences in ([SENTENCES[0]], SENTENCES):
+                g = greedy.follow(p, world, start, sentences, max_steps=8)
+                b = beam_search.follow(p, world, start, sentences, beam=1, max_steps=8)
+                assert b == g
+
+
+@needs_corpus
+def test_beam_paths_are_legal_and_capped():
+    p = policy(members=3, seed=1)
+    world = corpus.world('jelly')
+    start = next(e.start for e in corpus.load_single() if e.map == 'jelly')
+    for beam in (2, 5, 10):
+        actions, poses = beam_search.follow(p, world, start, SENTENCES, beam=beam, max_steps=6)
+        assert len(poses) == len(actions) + 1 and len(actions) <= 6 * len(SENTENCES)
+        pose = start
+        for a, nxt in zip(actions, poses[1:]):
+            pose, ok = world.step(pose, a)
+            assert ok and pose == nxt
+
+
+@needs_corpus
+def test_beam_returns_best_scoring_hypotheses_first():
+    p = policy(members=2, seed=2)
+    world = corpus.world('grid')
+    start = next(e.start for e in corpus.load_single() if e.map == 'grid')
+    seeds = [beam_search.Hypothesis(0.0, [], [start])]
+    found = beam_search.search_sentence(p, world, seeds, SENTENCES[2], beam=5, max_steps=5)
+    assert 1 <= len(found) <= 5
+    assert [h.score for h in found] == sorted((h.score for h in found), reverse=True)
+    again = beam_search.search_sentence(p, world, found, SENTENCES[1], beam=5, max_steps=5)
+    assert all(any(h.actions[:len(s.actions)] == s.actions for s in found) for h in again)
+
+
+@needs_corpus
+def test_batched_training_rollout_matches_greedy_follow():
+    from law_nav.train import Data, Table, greedy_rows
+    p = policy(members=3, seed=3)
+    examples = [e for e in corpus.load_single() if e.actions is not None][:12]
+    table = Table()
+    data = Data(examples, p.vocab, table)
+    M, B = 3, len(examples)
+    rows = greedy_rows(p.model, table, data.tokens.expand(M, B, -1), data.lengths.expand(M, B),
+                       data.start.expand(M, B), max_steps=7)
+    for m in range(M):
+        alone = Policy(LAW.stack(p.model.config, [p.model.member_state(m)]), p.vocab)
+        for b, e in enumerate(examples):
+            _, poses = greedy.follow(alone, corpus.world(e.map), e.start, [e.tokens], max_steps=7)
+            assert table.poses[int(rows[m, b])] == (e.map, poses[-1])

@@ -1,0 +1,74 @@
+"""Metrics on hand-made cases, the paragraph split, and a tiny run through train and evaluate."""
+import json
+
+from conftest import needs_corpus
+
+from law_nav import corpus, evaluate, train
+from law_nav.corpus import Example
+from law_nav_sim.world import Pose
+
+
+def example(goal, name='grid', i='1-1'):
+    return Example(i, name, '', [], goal, [goal], ['stop'])
+
+
+@needs_corpus
+def test_scores_on_hand_made_cases():
+    goal = Pose(1, 6, 90)
+    results = [(example(goal), 'single', Pose(1, 6, 90)),     # exact
+               (example(goal), 'single', Pose(1, 6, 0)),      # right cell, wrong heading
+               (example(goal), 'multi', Pose(1, 6, 0)),       # multi ignores the heading
+               (example(goal), 'multi', Pose(1, 7, 0))]       # one hall away
+    s = evaluate.score(results)
+    assert s['n'] == 4 and s['accuracy'] == 0.5
+    assert s['per_map'] == {'grid': {'n': 4, 'accuracy': 0.5}}
+    assert s['within'] == {'0': 0.75, '1': 1.0, '2': 1.0, '3': 1.0}
+
+
+def test_success_rules():
+    assert evaluate.success('single', (1, 2, 90), (1, 2, 90))
+    assert not evaluate.success('single', (1, 2, 0), (1, 2, 90))
+    assert evaluate.success('multi', (1, 2, 0), (1, 2, 90))
+    assert not evaluate.success('multi', (1, 3, 90), (1, 2, 90))
+
+
+@needs_corpus
+def test_split_by_paragraph_does_not_leak():
+    tr, va = train.fold_data('vdev', 'grid', seed=0)
+    assert {e.map for e in tr + va} == {'jelly', 'l'}
+    assert not {train.paragraph_of(e) for e in tr} & {train.paragraph_of(e) for e in va}
+    assert 0.07 < len(va) / (len(tr) + len(va)) < 0.13
+    assert train.fold_data('vdev', 'grid', seed=0) == (tr, va)
+    tr2, va2 = train.fold_data('vtest', 'grid', seed=0)
+    assert {e.map for e in va2} == {'grid'} and len(tr2) == len(tr) + len(va)
+
+
+@needs_corpus
+def test_multi_examples_are_paragraphs_with_sentences():
+    paragraphs = [p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.test_examples('multi', name)]
+    assert len(paragraphs) == 702
+    p, sentences = evaluate.test_examples('multi', 'grid')[0]
+    assert len(sentences) == len(p.sentence_ids) and p.start == p.path[0]
+
+
+@needs_corpus
+def test_tiny_training_run_then_evaluate(tmp_path, capsys):
+    for name in ('grid', 'jelly', 'l'):
+        assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(tmp_path / name),
+                           '--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16',
+                           '--emb', '16', '--quiet']) == 0
+    log = [json.loads(line) for line in open(tmp_path / 'grid' / 'train.jsonl')]
+    assert [r['epoch'] for r in log] == [1, 2] and len(log[0]['valid_accuracy_members']) == 2
+    assert sorted(p.name for p in (tmp_path / 'grid').glob('member-*.pt')) == ['member-00.pt', 'member-01.pt']
+    capsys.readouterr()
+    predictions = tmp_path / 'pred.jsonl'
+    for task, decode in (('single', 'greedy'), ('multi', 'beam')):
+        assert evaluate.main(['--models', str(tmp_path), '--task', task, '--decode', decode, '--beam', '3',
+                              '--limit', '2', '--predictions', str(predictions), '--json']) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out['n'] == 6 and set(out['per_map']) == {'grid', 'jelly', 'l'}
+        assert set(out['within']) == {'0', '1', '2', '3'} and 0 <= out['accuracy'] <= 1
+        rows = [json.loads(line) for line in open(predictions)]
+        assert len(rows) == 6 and set(rows[0]) == {'id', 'map', 'task', 'actions', 'final_pose'}
+    assert evaluate.main(['--models', str(tmp_path / 'nothing'), '--json']) == 1
+    assert corpus.load_single()   # the corpus stays cached and untouched

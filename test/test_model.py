@@ -1,0 +1,86 @@
+"""Model shapes and masking, the ensemble rule, and the batched ensemble against per-member runs."""
+import torch
+
+from law_nav.model import LAW, Config
+from law_nav.policy import Policy, Vocabulary
+from law_nav_sim.observation import observe
+from law_nav_sim.world import Pose, load_world
+
+WORDS = ['go', 'forward', 'turn', 'left', 'right', 'to', 'the', 'chair', 'once', 'twice']
+
+
+def small(members=1, seed=0, **kw):
+    torch.manual_seed(seed)
+    return LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=6, **kw), members).eval()
+
+
+def test_forward_shapes():
+    model = small(members=3)
+    tokens = torch.randint(2, 12, (3, 4, 5))
+    lengths = torch.tensor([[5, 3, 1, 4]] * 3)
+    logits = model(tokens, lengths, torch.rand(3, 4, 7, 78))
+    assert logits.shape == (3, 4, 7, 4)
+
+
+def test_padding_changes_nothing():
+    model = small(members=2)
+    short = torch.randint(2, 12, (2, 1, 3))
+    padded = torch.cat([short, torch.zeros(2, 1, 4, dtype=torch.long)], -1)
+    y = torch.rand(2, 1, 5, 78)
+    a = model(short, torch.full((2, 1), 3), y)
+    b = model(padded, torch.full((2, 1), 3), y)
+    assert torch.allclose(a, b, atol=1e-6)
+    memory = model.encode(padded, torch.full((2, 1), 3))
+    _, alpha = model.attend(memory, torch.rand(2, 1, 6))
+    assert torch.all(alpha[..., 3:] == 0) and torch.allclose(alpha.sum(-1), torch.ones(2, 1))
+
+
+def test_ablation_switches_run():
+    for aligner in ('multi', 'high', 'none'):
+        for encoder in ('bi', 'uni', 'none'):
+            model = small(members=2, aligner=aligner, encoder=encoder)
+            out = model(torch.randint(2, 12, (2, 3, 4)), torch.full((2, 3), 4), torch.rand(2, 3, 2, 78))
+            assert out.shape == (2, 3, 2, 4)
+
+
+def policy_probs(model, tokens, poses):
+    world = load_world('demo')
+    policy = Policy(model, Vocabulary(WORDS))
+    sentence = policy.encode(tokens)
+    state = policy.start(sentence, len(poses))
+    out = []
+    for _ in range(3):
+        probs, state = policy.step(sentence, state, [observe(world, p) for p in poses])
+        out.append(probs)
+    return torch.stack(out)
+
+
+def demo_poses():
+    world = load_world('demo')
+    (x, y) = sorted(world.items)[0]
+    return [Pose(x, y, h) for h in (0, 90, 180)]
+
+
+def test_ensemble_is_average_of_members():
+    model = small(members=4)
+    tokens = ['turn', 'left', 'to', 'the', 'chair']
+    together = policy_probs(model, tokens, demo_poses())
+    config = model.config
+    alone = [policy_probs(LAW.stack(config, [model.member_state(m)]), tokens, demo_poses())
+             for m in range(4)]
+    assert torch.allclose(together, torch.stack(alone).mean(0), atol=1e-6)
+
+
+def test_ensemble_of_one_is_the_model():
+    model = small(members=1)
+    tokens = ['go', 'forward', 'twice']
+    probs = policy_probs(model, tokens, demo_poses()[:1])
+    world = load_world('demo')
+    from law_nav.features import featurize_tensor
+    ids = torch.tensor([Vocabulary(WORDS).ids(tokens)])
+    memory = model.encode(ids[None], torch.tensor([[3]]))
+    state = model.initial_state(memory)
+    y = featurize_tensor([observe(world, demo_poses()[0])])[None]
+    with torch.no_grad():
+        q, _ = model.step(memory, state, y)
+    assert torch.allclose(probs[0], torch.softmax(q, -1)[0], atol=1e-6)
