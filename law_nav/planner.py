@@ -71,10 +71,11 @@ class Settings:
 
 @dataclass
 class Job:
-    """One instruction: its id and text, and the observation seq it must start from."""
+    """One instruction: its id, text and sentences, and the observation seq it must start from."""
 
     id: str
     text: str
+    sentences: list
     min_seq: int = 0
     cancel: str = ''        # set when preempted: the reason
 
@@ -102,25 +103,31 @@ class Interrupted(Exception):
 def parse_instruction(data, number):
     """Return (Job, problem) for the data of one /instruction message.
 
-    The data is the instruction text, or a JSON object {"text": str, "id"?: str | int,
-    "min_seq"?: int}. Without an id the instruction is numbered: "1", "2", ...
+    The data is the instruction text, or a JSON object with "text" (a string) or "sentences" (a
+    list of strings, followed as given, not split again), and optionally "id" (a string or an
+    integer) and "min_seq" (an integer). Without an id the instruction is numbered "1", "2", ...
     """
-    job = Job(str(number), data)
+    job = Job(str(number), data, split_sentences(data))
     try:
         message = json.loads(data)
     except ValueError:
         return job, ''
     if not isinstance(message, dict):
         return job, ''
-    text, ident, min_seq = message.get('text'), message.get('id', job.id), message.get('min_seq', 0)
-    if not isinstance(ident, (str, int)) or isinstance(ident, bool):
+    ident, min_seq = message.get('id', job.id), message.get('min_seq', 0)
+    if isinstance(ident, bool) or not isinstance(ident, (str, int)):
         return job, 'a JSON instruction\'s "id" must be a string or an integer'
     job.id = str(ident)
-    if not isinstance(text, str):
-        return job, 'a JSON instruction needs "text": a string'
-    if not isinstance(min_seq, int) or isinstance(min_seq, bool):
+    if isinstance(min_seq, bool) or not isinstance(min_seq, int):
         return job, 'a JSON instruction\'s "min_seq" must be an integer'
-    job.text, job.min_seq = text, min_seq
+    job.min_seq = min_seq
+    text, sentences = message.get('text'), message.get('sentences')
+    if isinstance(sentences, list) and all(isinstance(t, str) for t in sentences) and text is None:
+        job.text, job.sentences = '\n'.join(sentences), sentences
+    elif isinstance(text, str) and sentences is None:
+        job.text, job.sentences = text, split_sentences(text)
+    else:
+        return job, 'a JSON instruction needs "text" (a string) or "sentences" (a list of strings)'
     return job, ''
 
 
@@ -237,7 +244,7 @@ class Planner:
         s = self.settings
         if len(job.text) > s.max_chars:
             return f'instruction too long: {len(job.text)} characters (max_chars {s.max_chars})'
-        if not split_sentences(job.text):
+        if not any(tokenize(t) for t in job.sentences):
             return 'no words to follow: the instruction is empty, blank or has no letters or digits'
         busy = [j for j in [self._current, *self._pending] if j is not None]
         if busy and s.busy_policy == 'reject':
@@ -281,7 +288,7 @@ class Planner:
 
     def _run(self, job):
         """Follow ``job`` to its end; return its outcome."""
-        sentences = [tokenize(s) for s in split_sentences(job.text)]
+        sentences = [tokenize(t) for t in job.sentences]
         run = Run(job, sentences)
         try:
             observation = self._wait(job, self._is_current(job))
@@ -310,8 +317,9 @@ class Planner:
         caps = [s.max_steps] * len(run.sentences)   # moves left per sentence
         first = 0
         while first < len(run.sentences):
-            segments = plan(self.policy, world, pose_of(observation), run.sentences[first:],
-                            s.beam_width, caps[first:])
+            pose = world.check_pose(pose_of(observation))   # WorldError if the copy lacks it
+            segments = plan(self.policy, world, pose, run.sentences[first:], s.beam_width,
+                            caps[first:])
             first, observation = self._execute(run, segments, first, caps, observation)
         return self._finish(run, [i for i, left in enumerate(caps) if left == 0])
 

@@ -1,0 +1,46 @@
+"""Live graphs for the planner tests: sim and planner subprocesses, a client in this process."""
+import os
+import signal
+import sys
+from contextlib import contextmanager
+
+from live import sim_process
+
+from law_nav.planner_client import planner_client
+
+PLANNER = [sys.executable, '-m', 'law_nav.planner_node']
+TIMEOUT = 60.0   # generous: the machine is shared with training runs
+
+
+@contextmanager
+def planner_process(model, *params):
+    """Run a planner on ``model`` with ``-p name:=value`` parameters; interrupt it afterwards."""
+    with sim_process(f'model:={model}', *params, command=PLANNER) as planner:
+        yield planner
+
+
+@contextmanager
+def client(sim=True):
+    """A PlannerClient matched with the planner (and, if ``sim``, with the sim's observation)."""
+    with planner_client('law_nav_test') as c:
+        if sim:
+            c.wait_ready(TIMEOUT)
+        c.wait_planner(TIMEOUT)
+        yield c
+
+
+@contextmanager
+def paused(process):
+    """SIGSTOP a subprocess (it stops answering, its DDS state intact); SIGCONT afterwards."""
+    os.kill(process.proc.pid, signal.SIGSTOP)
+    try:
+        yield
+    finally:
+        os.kill(process.proc.pid, signal.SIGCONT)
+
+
+def first_action_of(c, text, ident, **kwargs):
+    """Send an instruction and wait until its first action is on /action (the run is underway)."""
+    seen = len(c.actions)
+    c.send(text, ident, **kwargs)
+    c.spin_until(lambda: len(c.actions) > seen, f'first action of {ident}', TIMEOUT)

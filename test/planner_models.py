@@ -1,0 +1,57 @@
+"""Model folders for the planner tests: a scripted walker, a tiny trained model, a shipped one."""
+import subprocess
+import sys
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import torch
+from conftest import REPO
+
+from law_nav.checkpoint import save_member
+from law_nav.model import ACTIONS, LAW, Config
+from law_nav.policy import Vocabulary
+
+WORDS = ['go', 'forward', 'turn', 'left', 'right', 'walk', 'to', 'the', 'lamp', 'sofa']
+BLOCKED = 6 + 17   # the forward-blocked flag among the 78 features
+HELD_OUT = 'l'     # the map the closed-loop tests decode: no model used on it was trained on it
+
+
+def save_walker(folder, members=2):
+    """A real LAW checkpoint whose weights walk forward until blocked, then stop.
+
+    All weights are zero except the output bias (forward 20, stop 10) and one feature path that
+    adds 30 to stop when forward is blocked: greedy and beam search both walk to the wall.
+    """
+    model = LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+        model.L0.bias[..., ACTIONS.index('forward')] = 20.0
+        model.L0.bias[..., ACTIONS.index('stop')] = 10.0
+        model.E.weight[:, BLOCKED, 0] = 30.0
+        model.L0.weight[:, 0, ACTIONS.index('stop')] = 1.0
+    folder.mkdir(parents=True, exist_ok=True)
+    for m in range(members):
+        save_member(folder / f'member-{m:02d}.pt', model, m, Vocabulary(WORDS), int8=False)
+    return folder
+
+
+@lru_cache(maxsize=None)
+def walker():
+    """A walker model folder, made once per test process."""
+    return save_walker(Path(tempfile.mkdtemp(prefix='law_nav_walker_')))
+
+
+@lru_cache(maxsize=None)
+def held_out_model():
+    """The shipped vDev model for the held-out map, else a tiny one trained by ``law-nav train``."""
+    shipped = REPO / 'models' / 'vdev' / HELD_OUT
+    if any(shipped.glob('member-*.pt')):
+        return shipped
+    out = Path(tempfile.mkdtemp(prefix='law_nav_tiny_'))
+    subprocess.run([sys.executable, '-m', 'law_nav.cli', 'train', '--protocol', 'vdev',
+                    '--held-out', HELD_OUT, '--members', '2', '--epochs', '5', '--hidden', '32',
+                    '--emb', '32', '--limit', '1500', '--quiet', '--out', str(out)],
+                   check=True, cwd=REPO, timeout=900, capture_output=True)
+    return out

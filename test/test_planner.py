@@ -1,0 +1,167 @@
+"""The planner's logic without ROS: the real sim bookkeeping (Episodes) in this process."""
+import queue
+import random
+
+import pytest
+from conftest import needs_corpus
+from planner_models import HELD_OUT, held_out_model, walker
+
+from law_nav import beam_search, corpus, greedy
+from law_nav.checkpoint import load_policy
+from law_nav.planner import Planner, Settings, parse_instruction, plan
+from law_nav_sim.episode import Episodes
+from law_nav_sim.world import DEMO_WORLD, Pose
+
+
+class InProcess:
+    """A Planner wired straight to an Episodes sim: each action is answered at once."""
+
+    def __init__(self, policy, **settings):
+        self.sim, self.outcomes = Episodes(), queue.Queue()
+        self.planner = Planner(policy, Settings(**settings), self.act, self.outcomes.put)
+
+    def act(self, action):
+        self.planner.observe(self.sim.act(action)[0])
+
+    def reset(self, world, start):
+        self.planner.observe(self.sim.reset(world, list(start)))
+
+    def run(self, data):
+        self.planner.instruct(data)
+        return self.outcomes.get(timeout=60)
+
+
+def sample(examples, n, seed=4):
+    examples = [e for e in examples if e.map == HELD_OUT]
+    return random.Random(seed).sample(examples, n)
+
+
+def as_poses(outcome):
+    return [Pose(**p) for p in outcome['poses']]
+
+
+@needs_corpus
+def test_closed_loop_equals_offline_greedy_in_process():
+    policy = load_policy(held_out_model())
+    loop = InProcess(policy)
+    world = corpus.world(HELD_OUT)
+    for e in sample(corpus.load_single(), 40) + sample(corpus.load_paragraphs(), 5):
+        loop.reset(HELD_OUT, e.start)
+        out = loop.run(e.text)
+        sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+        actions, poses = greedy.follow(policy, world, e.start, sentences)
+        assert (out['actions'], as_poses(out)) == (actions, poses), e.id
+        assert out['status'] in ('stopped', 'max_steps') and out['sentences'] == len(sentences)
+    loop.planner.close()
+
+
+@needs_corpus
+def test_beam_plan_is_beam_search_follow_cut_into_sentences():
+    policy = load_policy(held_out_model())
+    world = corpus.world(HELD_OUT)
+    for e in sample(corpus.load_paragraphs(), 6):
+        sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+        segments = plan(policy, world, e.start, sentences, 4, [greedy.MAX_STEPS] * len(sentences))
+        actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
+        assert len(segments) == len(sentences)
+        assert [a for seg, _ in segments for a in seg] == actions
+        assert [segments[0][1][0]] + [p for _, ps in segments for p in ps[1:]] == poses
+
+
+@needs_corpus
+def test_beam_mode_closed_loop_equals_offline_beam():
+    policy = load_policy(held_out_model())
+    loop = InProcess(policy, decode='beam', beam_width=4)
+    world = corpus.world(HELD_OUT)
+    for e in sample(corpus.load_single(), 15) + sample(corpus.load_paragraphs(), 4):
+        loop.reset(HELD_OUT, e.start)
+        out = loop.run(e.text)
+        sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+        assert (out['actions'], as_poses(out)) == \
+            beam_search.follow(policy, world, e.start, sentences, 4), e.id
+        assert out['replans'] == 0
+    loop.planner.close()
+
+
+def test_walker_walks_to_the_wall_in_both_decoders():
+    for decode in ('greedy', 'beam'):
+        loop = InProcess(load_policy(walker()), decode=decode)
+        loop.reset('demo', [0, 0, 90])
+        out = loop.run('go forward')
+        assert (out['status'], out['actions']) == ('stopped', ['forward'] * 3), decode
+        assert out['final_pose'] == {'x': 3, 'y': 0, 'heading': 90}
+        assert loop.sim.episode == 2   # the final stop ended the sim's episode
+        loop.planner.close()
+
+
+def test_beam_replans_from_the_actual_pose_when_the_sim_differs(tmp_path):
+    """The sim's world lacks a hall the planner's copy has: every planned forward there fails."""
+    walled = tmp_path / 'walled.xml'
+    walled.write_text(DEMO_WORLD.read_text().replace(
+        '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo', max_steps=6)
+    loop.reset(str(walled), [0, 0, 90])
+    out = loop.run('go forward')
+    assert out['actions'] == ['forward'] * 6 and out['replans'] == 5
+    assert out['status'] == 'max_steps' and out['final_pose'] == {'x': 1, 'y': 0, 'heading': 90}
+    greedy_loop = InProcess(load_policy(walker()), max_steps=6)
+    greedy_loop.reset(str(walled), [0, 0, 90])
+    out = greedy_loop.run('go forward')   # greedy sees the wall in the live view
+    assert (out['status'], out['actions']) == ('stopped', ['forward'])
+    for lp in (loop, greedy_loop):
+        lp.planner.close()
+
+
+def test_beam_on_a_world_without_the_pose_is_rejected(tmp_path):
+    bigger = tmp_path / 'bigger.xml'
+    node, edge = '<node x="4" y="0" item=""/>', '<edge node1="3,0" node2="4,0" wall="fish" floor="blue"/>'
+    bigger.write_text(DEMO_WORLD.read_text().replace('</nodes>', node + '</nodes>')
+                      .replace('</edges>', edge + '</edges>'))
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo')
+    loop.reset(str(bigger), [4, 0, 270])
+    out = loop.run('go forward')
+    assert out['status'] == 'rejected' and out['actions'] == []
+    assert out['reason'] == 'cannot plan: pose (4, 0, 270) is not a node and heading of world Demo'
+    loop.planner.close()
+
+
+@pytest.mark.parametrize('data, expected', [
+    ('go left', ('7', 'go left', ['go left'], 0, '')),
+    ('turn left. go forward\nstop!', ('7', None, ['turn left', 'go forward', 'stop'], 0, '')),
+    ('{"id": "a", "text": "go. left", "min_seq": 3}', ('a', 'go. left', ['go', 'left'], 3, '')),
+    ('{"id": 5, "sentences": ["go. on", "left"]}', ('5', 'go. on\nleft', ['go. on', 'left'], 0, '')),
+    ('42', ('7', '42', ['42'], 0, '')),
+    ('[1, 2]', ('7', '[1, 2]', ['[1, 2]'], 0, '')),
+    ('{"text": 5}', ('7', None, None, 0, 'needs "text"')),
+    ('{"text": "go", "sentences": ["go"]}', ('7', None, None, 0, 'needs "text"')),
+    ('{"id": [1], "text": "go"}', ('7', None, None, 0, '"id" must be')),
+    ('{"id": true, "text": "go"}', ('7', None, None, 0, '"id" must be')),
+    ('{"text": "go", "min_seq": "3"}', ('7', None, None, 0, '"min_seq" must be')),
+])
+def test_parse_instruction(data, expected):
+    job, problem = parse_instruction(data, 7)
+    ident, text, sentences, min_seq, why = expected
+    assert job.id == ident and job.min_seq == min_seq and why in problem and bool(why) == bool(problem)
+    if text is not None:
+        assert job.text == text
+    if sentences is not None and not problem:
+        assert job.sentences == sentences
+
+
+def test_bad_settings_are_refused():
+    policy = load_policy(walker())
+    for bad in ({'decode': 'sample'}, {'busy_policy': 'drop'}, {'beam_width': 0},
+                {'max_steps': 0}, {'queue_size': -1}, {'observation_timeout': 0.0},
+                {'max_chars': 0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            Planner(policy, Settings(**bad), print, print)
+
+
+def test_no_sim_times_out_then_works_once_it_answers():
+    loop = InProcess(load_policy(walker()), observation_timeout=0.2)
+    out = loop.run('go forward')
+    assert out['status'] == 'timeout' and 'is the sim running' in out['reason']
+    assert out['final_pose'] is None and out['actions'] == []
+    loop.reset('demo', [0, 0, 90])
+    assert loop.run('go forward')['status'] == 'stopped'
+    loop.planner.close()
