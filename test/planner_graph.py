@@ -11,6 +11,23 @@ from law_nav.planner_client import planner_client
 PLANNER = [sys.executable, '-m', 'law_nav.planner_node']
 TIMEOUT = 60.0   # generous: the machine is shared with training runs
 
+WALK = ['forward'] * 3            # the walker from the demo start (0, 0, 90) to the wall at (3, 0)
+AT_WALL = {'x': 3, 'y': 0, 'heading': 90}
+
+
+def reset(c, start):
+    """Reset the sim to ``start``; return the seq of its reset observation (for min_seq)."""
+    assert c.set_parameters(start=list(start))[0].successful
+    assert c.reset().success
+    return c.observation['seq']
+
+
+def warm_up(c):
+    """Run one instruction end to end (so the planner and the sim have matched), then reset the
+    sim to the demo start; return the reset's seq, for the next instruction's min_seq."""
+    assert c.instruct('go forward', TIMEOUT)['status'] == 'stopped'
+    return reset(c, [0, 0, 90])
+
 
 @contextmanager
 def planner_process(model, *params):

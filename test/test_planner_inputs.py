@@ -1,0 +1,64 @@
+"""Bad input and the queue over real DDS: one sim and one walker planner for the whole module."""
+import json
+
+import pytest
+from live import sim_process
+from planner_graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process, reset
+from planner_models import walker
+from std_msgs.msg import String
+
+
+@pytest.fixture(scope='module')
+def queueing():
+    """One sim and one walker planner (queue policy, queue of 1) for this module's simple cases."""
+    with sim_process() as sim, planner_process(walker(), 'queue_size:=1') as planner, client() as c:
+        yield sim, planner, c
+
+
+BAD = {
+    'empty': ('', 'rejected', 'no words'),
+    'whitespace': (' \t\n \r\n ', 'rejected', 'no words'),
+    'punctuation only': ('... ?! ;', 'rejected', 'no words'),
+    'emoji only': ('🚶 ➡️ 🛋️', 'rejected', 'no words'),
+    '100 KB': ('go forward ' * 9310, 'rejected', 'too long: 102410 characters'),
+    'unknown words': ('florp the zibble quux', 'stopped', "3 words unknown to the model: 'florp'"),
+    'Mandarin': ('向前走到台灯', 'stopped', "1 word unknown to the model: '向前走到台灯'"),
+    'control characters': ('go\x07 \x1b[2Jforward\x7f\r\n\x08', 'stopped', "'2jforward'"),
+    'JSON without text': ('{"id": "j", "text": 5}', 'rejected', 'needs "text"'),
+    'JSON that is not an object': ('[1, 2]', 'stopped', "2 words unknown to the model: '1', '2'"),
+}
+
+
+@pytest.mark.parametrize('name', BAD)
+def test_bad_input_gets_one_outcome_and_the_node_goes_on(queueing, name):
+    _, planner, c = queueing
+    data, status, why = BAD[name]
+    reset(c, [0, 0, 90])
+    before = len(c.outcomes)
+    c.instruction_pub.publish(String(data=data))
+    c.spin_until(lambda: len(c.outcomes) > before, f'outcome for {name}', TIMEOUT)
+    [out] = list(c.outcomes.values())[before:]
+    assert out['status'] == status and why in out['reason'], out
+    assert len(json.dumps(out)) < 2000
+    if status == 'stopped':
+        assert out['actions'] == WALK and out['final_pose'] == AT_WALL
+    follow_up = c.instruct('go forward', TIMEOUT, min_seq=reset(c, [0, 0, 90]))
+    assert (follow_up['status'], follow_up['actions']) == ('stopped', WALK)
+    assert planner.proc.poll() is None
+
+
+def test_queue_policy_queues_one_and_rejects_the_overflow(queueing):
+    sim, _, c = queueing
+    seq = reset(c, [0, 0, 90])
+    with paused(sim):
+        first_action_of(c, 'go forward', 'A', min_seq=seq)
+        c.send('walk to the lamp', 'B')
+        c.send('turn left', 'C')
+        c.spin_until(lambda: 'C' in c.outcomes, 'outcome of C', TIMEOUT)
+        assert c.outcomes['C']['status'] == 'rejected'
+        assert 'queue full: 1 instructions waiting (queue_size 1)' in c.outcomes['C']['reason']
+        assert 'A' not in c.outcomes and 'B' not in c.outcomes   # A waits for the paused sim
+    a, b = c.outcome('A'), c.outcome('B')
+    assert (a['status'], a['actions'], a['final_pose']) == ('stopped', WALK, AT_WALL)
+    assert (b['status'], b['actions'], b['poses']) == ('stopped', [], [AT_WALL])   # at the wall
+    assert list(c.outcomes)[-3:] == ['C', 'A', 'B']

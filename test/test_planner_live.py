@@ -1,0 +1,125 @@
+"""The planner node over real DDS: sim and planner subprocesses, a plain rclpy client here."""
+import os
+import random
+import signal
+
+import pytest
+from conftest import needs_corpus
+from live import sim_process
+from planner_graph import (
+    AT_WALL,
+    TIMEOUT,
+    WALK,
+    client,
+    first_action_of,
+    paused,
+    planner_process,
+    reset,
+    warm_up,
+)
+from planner_models import HELD_OUT, held_out_model, walker
+
+from law_nav import beam_search, corpus, greedy
+from law_nav.checkpoint import load_policy
+from law_nav_sim.world import Pose
+
+
+def follow_on_sim(c, e, **fields):
+    return c.instruct(e.text, TIMEOUT, min_seq=reset(c, e.start), **fields)
+
+
+def sample(examples, n, seed=11):
+    return random.Random(seed).sample([e for e in examples if e.map == HELD_OUT], n)
+
+
+@needs_corpus
+@pytest.mark.parametrize('decode', ['greedy', 'beam'])
+def test_closed_loop_equals_offline_decoding_on_a_held_out_map(decode):
+    model = held_out_model()
+    policy, world = load_policy(model), corpus.world(HELD_OUT)
+    examples = sample(corpus.load_single(), 30 if decode == 'greedy' else 12) + \
+        sample(corpus.load_paragraphs(), 5 if decode == 'greedy' else 3)
+    with sim_process(f'world:={HELD_OUT}', f'start:={list(examples[0].start)}'), \
+            planner_process(model, f'decode:={decode}', 'beam_width:=4'), client() as c:
+        for e in examples:
+            out = follow_on_sim(c, e)
+            sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+            if decode == 'greedy':
+                actions, poses = greedy.follow(policy, world, e.start, sentences)
+            else:
+                actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
+            assert out['actions'] == actions, e.id
+            assert [Pose(**p) for p in out['poses']] == poses, e.id
+            assert out['status'] in ('stopped', 'max_steps') and out['replans'] == 0
+
+
+def test_reject_policy_rejects_while_busy():
+    with sim_process() as sim, planner_process(walker(), 'busy_policy:=reject') as _, client() as c:
+        seq = warm_up(c)
+        with paused(sim):
+            first_action_of(c, 'go forward', 'A', min_seq=seq)
+            busy = c.instruct('turn left', TIMEOUT, ident='B')
+            assert busy['status'] == 'rejected'
+            assert busy['reason'] == 'busy with instruction A (busy_policy reject)'
+        assert c.outcome('A')['status'] == 'stopped'
+        assert c.instruct('go', TIMEOUT, ident='C')['status'] == 'stopped'   # no longer busy
+
+
+def test_preempt_policy_ends_the_running_one_and_never_acts_on_a_stale_observation():
+    with sim_process() as sim, planner_process(walker(), 'busy_policy:=preempt') as _, client() as c:
+        seq = warm_up(c)
+        with paused(sim):
+            first_action_of(c, 'go forward', 'A', min_seq=seq)   # forward, to (1, 0)
+            c.send('walk', 'B')
+            c.spin_until(lambda: 'A' in c.outcomes, 'A preempted', TIMEOUT)
+            c.send('go on', 'C')
+            c.spin_until(lambda: 'B' in c.outcomes, 'B preempted', TIMEOUT)
+        a, b, cc = c.outcomes['A'], c.outcomes['B'], c.outcome('C')
+        assert (a['status'], a['reason'], a['actions']) == ('preempted', 'preempted by instruction B', [])
+        assert (b['status'], b['reason'], b['actions']) == ('preempted', 'preempted by instruction C', [])
+        # C starts only once A's forward is answered: from (1, 0), not the stale (0, 0)
+        assert cc['poses'][0] == {'x': 1, 'y': 0, 'heading': 90}
+        assert (cc['status'], cc['actions'], cc['final_pose']) == ('stopped', ['forward'] * 2, AT_WALL)
+
+
+def test_no_sim_times_out_then_works_as_soon_as_the_sim_appears():
+    with planner_process(walker(), 'observation_timeout:=3.0') as planner, client(sim=False) as c:
+        out = c.instruct('go forward', TIMEOUT, ident='early')
+        assert out['status'] == 'timeout' and out['final_pose'] is None
+        assert out['reason'] == 'no observation on /observation within 3.0 s: is the sim running?'
+        with sim_process():
+            c.wait_ready(TIMEOUT)
+            out = c.instruct('go forward', TIMEOUT, ident='late')
+        assert (out['status'], out['actions'], out['final_pose']) == ('stopped', WALK, AT_WALL)
+        assert planner.proc.poll() is None
+
+
+def test_a_sim_that_stops_answering_times_out_and_its_late_answer_is_the_next_start():
+    with sim_process() as sim, planner_process(walker(), 'observation_timeout:=3.0'), client() as c:
+        seq = warm_up(c)
+        with paused(sim):
+            first_action_of(c, 'go forward', 'A', min_seq=seq)
+            out = c.outcome('A')
+            assert out['status'] == 'timeout' and out['actions'] == []
+            assert out['reason'].startswith("no observation answered action 'forward'")
+        out = c.instruct('go forward', TIMEOUT, ident='B')
+        assert out['poses'][0] == {'x': 1, 'y': 0, 'heading': 90}   # after A's late forward
+        assert (out['status'], out['final_pose']) == ('stopped', AT_WALL)
+
+
+def test_sim_restarted_mid_run():
+    with planner_process(walker(), 'observation_timeout:=60.0'), client(sim=False) as c:
+        with sim_process() as first:
+            c.wait_ready(TIMEOUT)
+            seq = warm_up(c)
+            os.kill(first.proc.pid, signal.SIGSTOP)   # A's first action stays unanswered
+            first_action_of(c, 'go forward', 'A', min_seq=seq)
+            first.proc.kill()
+            first.proc.wait()
+        with sim_process('start:=[3,2,270]'):
+            out = c.outcome('A')
+            assert out['status'] == 'preempted' and 'restarted' in out['reason']
+            again = c.instruct('go forward', TIMEOUT, ident='B')
+        assert again['poses'][0] == {'x': 3, 'y': 2, 'heading': 270}
+        assert (again['status'], again['actions']) == ('stopped', ['forward'] * 3)
+        assert again['final_pose'] == {'x': 0, 'y': 2, 'heading': 270}
