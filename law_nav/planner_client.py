@@ -74,9 +74,12 @@ def planner_client(name='law_nav_instruct', **kwargs):
     """Yield a PlannerClient in its own rclpy context (not waiting for anything); shut it down after."""
     context = Context()
     rclpy.init(context=context)
+    client = None
     try:
         client = PlannerClient(name, context=context, **kwargs)
         yield client
-        client.destroy_node()
     finally:
+        if client is not None:   # the executor first, also when a wait failed
+            client.spinner.shutdown()
+            client.destroy_node()
         rclpy.try_shutdown(context=context)

@@ -46,7 +46,11 @@ class PlannerNode(Node):
                               'folder of member-*.pt files (an ensemble) to decode with')
         settings = Settings(**{name: self._declare(name, default, about)
                                for name, (default, about) in Settings.descriptions().items()})
-        policy = load_policy(model)
+        try:
+            policy = load_policy(model)
+        except ModelError as e:
+            raise ModelError(f'{e}; set the model parameter (model:=DIR) to a folder of member-*.pt '
+                             'files, e.g. one written by law-nav train') from None
         self.action_pub = self.create_publisher(String, 'action', ACTION_QOS)
         self.outcome_pub = self.create_publisher(String, 'outcome', RELIABLE)
         self.planner = Planner(policy, settings, self._send_action, self._send_outcome,

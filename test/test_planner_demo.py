@@ -1,0 +1,72 @@
+"""``law-nav demo`` end to end: it starts the sim and the planner, and leaves nothing behind."""
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+from planner_graph import AT_WALL, WALK
+from planner_models import walker
+
+DEMO = [sys.executable, '-m', 'law_nav.cli', 'demo']
+DEFAULT_MODEL = REPO / 'models' / 'default'
+
+
+def run_demo(*args, domain):
+    """Run the demo on a ROS domain of its own; return the finished process."""
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    return subprocess.run(DEMO + list(args), capture_output=True, text=True, timeout=300, env=env,
+                          cwd=REPO)
+
+
+def leftovers(domain):
+    """PIDs of law_nav processes still running on ``domain``."""
+    found = []
+    for proc in Path('/proc').glob('[0-9]*'):
+        try:
+            env = (proc / 'environ').read_bytes().split(b'\0')
+            cmd = (proc / 'cmdline').read_bytes()
+        except OSError:
+            continue
+        if f'ROS_DOMAIN_ID={domain}'.encode() in env and b'law_nav' in cmd:
+            found.append(int(proc.name))
+    return found
+
+
+@pytest.fixture
+def domain():
+    """A domain no pytest run uses (conftest picks 1-100), unique to this process."""
+    return 101 + os.getpid() % 100
+
+
+def test_demo_json_walks_and_ends_with_the_outcome(domain):
+    done = run_demo('--json', '--model', str(walker()), domain=domain)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    outcome = json.loads(lines[-1])
+    assert (outcome['status'], outcome['actions'], outcome['final_pose']) == ('stopped', WALK, AT_WALL)
+    assert set(lines[1:3]) == {'instruction: go forward two segments to the lamp',   # any order
+                               'observation 1: (0, 0) facing east, reset, at the sofa'}
+    assert 'action: forward -> observation 3: (2, 0) facing east, ok, at the lamp' in lines
+    assert 'action: stop -> observation 5: (3, 0) facing east, stopped' in lines
+    assert lines[-2].startswith('outcome: stopped: stopped after 3 actions (1 sentence)')
+    assert leftovers(domain) == []
+
+
+def test_demo_with_a_missing_model_fails_cleanly(domain, tmp_path):
+    done = run_demo('--model', str(tmp_path), domain=domain)
+    assert done.returncode == 1
+    assert 'the planner exited with status 1' in done.stderr and 'no member-*.pt' in done.stderr
+    assert 'Traceback' not in done.stderr and 'Exception' not in done.stderr
+    assert leftovers(domain) == []
+
+
+@pytest.mark.skipif(not any(DEFAULT_MODEL.glob('member-*.pt')), reason='models/default not trained yet')
+def test_demo_with_the_shipped_default_model(domain):
+    done = run_demo('--json', domain=domain)
+    assert done.returncode == 0, done.stderr
+    outcome = json.loads(done.stdout.splitlines()[-1])
+    assert outcome['status'] == 'stopped' and outcome['final_pose'] is not None
+    assert leftovers(domain) == []
