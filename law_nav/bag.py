@@ -1,0 +1,180 @@
+"""rosbag2 bags of law_nav runs, written and read with ``rosbags`` (layout in ``msg_docs/bag.md``).
+
+A bag is a directory with ``metadata.yaml`` (rosbag2 version 9) and one or more storage files
+``<name>_<i>.mcap`` (or ``.db3``), exactly like a split ``ros2 bag record`` bag. ``BagWriter`` writes
+one storage file at a time; ``split`` finishes it: the file is closed and then listed in
+``metadata.yaml``, which is replaced atomically. A finished file is never touched again, so a fault
+can lose at most the open one, and ``BagWriter`` on an existing bag appends new files to it.
+Messages are stored as CDR bytes of the standard Jazzy types, as rclpy serializes them.
+"""
+import copy
+import shutil
+from io import StringIO
+from pathlib import Path
+
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+from ruamel.yaml import YAML
+
+STRING, POSE2D = 'std_msgs/msg/String', 'geometry_msgs/msg/Pose2D'
+# topic -> (type, latched). Latched topics are reliable + transient local, depth 1; the others
+# reliable + volatile, depth 10, as their publishers offer them (msg_docs/).
+TOPICS = {
+    '/episode': (STRING, True),
+    '/instruction': (STRING, False),
+    '/observation': (STRING, True),
+    '/pose': (POSE2D, True),
+    '/action': (STRING, False),
+    '/episode_end': (STRING, True),
+    '/outcome': (STRING, False),
+}
+STORAGES = {'mcap': (StoragePlugin.MCAP, '.mcap'), 'sqlite3': (StoragePlugin.SQLITE3, '.db3')}
+PARTIAL = '.partial'   # storage files being written, inside the bag directory
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+class BagError(RuntimeError):
+    """A bag that cannot be opened, read or appended to."""
+
+
+def offered_qos(latched):
+    """The QoS recorded for a topic (``offered_qos_profiles`` in metadata.yaml)."""
+    infinite = QosTime(9223372036, 854775807)   # RMW_DURATION_INFINITE, as ros2 bag writes it
+    return Qos(QosHistory.KEEP_LAST, 1 if latched else 10, QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               infinite, infinite, QosLiveliness.AUTOMATIC, infinite, False)
+
+
+def _yaml():
+    yaml = YAML(typ='safe')
+    yaml.default_flow_style = False
+    return yaml
+
+
+def read_metadata(path):
+    """Return the ``rosbag2_bagfile_information`` of the bag at ``path``; raise BagError if none."""
+    meta = Path(path) / 'metadata.yaml'
+    try:
+        return _yaml().load(meta.read_text())['rosbag2_bagfile_information']
+    except FileNotFoundError:
+        raise BagError(f'{path} is not a bag: no metadata.yaml (no storage file was finished)') from None
+    except (KeyError, TypeError) as e:
+        raise BagError(f'{meta}: not rosbag2 metadata ({e})') from None
+
+
+def _write_metadata(path, info):
+    text = StringIO()
+    _yaml().dump({'rosbag2_bagfile_information': info}, text)
+    tmp = Path(path) / 'metadata.yaml.tmp'
+    tmp.write_text(text.getvalue())
+    tmp.replace(Path(path) / 'metadata.yaml')
+
+
+def merge_metadata(info, part):
+    """Return bag metadata ``info`` (or None) with the finished storage file ``part`` appended."""
+    if info is None:
+        return copy.deepcopy(part)
+    info = copy.deepcopy(info)
+    end = max(f['starting_time']['nanoseconds_since_epoch'] + f['duration']['nanoseconds']
+              for f in info['files'] + part['files'])
+    start = min(info['starting_time']['nanoseconds_since_epoch'],
+                part['starting_time']['nanoseconds_since_epoch'])
+    info['starting_time'] = {'nanoseconds_since_epoch': start}
+    info['duration'] = {'nanoseconds': end - start}
+    info['message_count'] += part['message_count']
+    info['relative_file_paths'] += part['relative_file_paths']
+    info['files'] += part['files']
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    for t in part['topics_with_message_count']:
+        if t['topic_metadata']['name'] in topics:
+            topics[t['topic_metadata']['name']]['message_count'] += t['message_count']
+        else:
+            info['topics_with_message_count'].append(t)
+    return info
+
+
+class BagWriter:
+    """Write messages of ``TOPICS`` into the bag at ``path``, creating it or appending to it."""
+
+    def __init__(self, path, storage='mcap'):
+        """Open (lazily) a new storage file of kind ``storage`` (mcap | sqlite3) in bag ``path``."""
+        if storage not in STORAGES:
+            raise BagError(f'unknown storage {storage!r}; use one of {", ".join(STORAGES)}')
+        self.path, self.storage = Path(path), storage
+        self.info = read_metadata(path) if (self.path / 'metadata.yaml').exists() else None
+        if self.info and self.info['storage_identifier'] != storage:
+            raise BagError(f'{path} holds {self.info["storage_identifier"]} storage files, '
+                           f'not {storage}')
+        if self.path.exists() and not self.info and any(self.path.iterdir()):
+            raise BagError(f'{path} exists and is not a bag')
+        self.writer, self.connections, self.count = None, {}, 0
+
+    def _next_name(self):
+        """``<bag name>_<i>`` for the first i above every finished or abandoned storage file."""
+        taken = [Path(p).stem for p in (self.info or {}).get('relative_file_paths', [])]
+        if (self.path / PARTIAL).is_dir():
+            taken += [p.name for p in (self.path / PARTIAL).iterdir()]
+        used = [int(s.rsplit('_', 1)[1]) for s in taken if s.rsplit('_', 1)[-1].isdigit()]
+        return f'{self.path.name}_{max(used, default=-1) + 1}'
+
+    def abandoned(self):
+        """Storage files a hard-killed writer left unfinished (not in the bag, never read)."""
+        partial = self.path / PARTIAL
+        return sorted(str(p) for p in partial.glob('*/*')) if partial.is_dir() else []
+
+    def _open(self):
+        plugin, _ = STORAGES[self.storage]
+        self.writer = Writer(self.path / PARTIAL / self._next_name(), version=9, storage_plugin=plugin)
+        self.writer.open()
+        self.connections = {
+            topic: self.writer.add_connection(topic, msgtype, typestore=TYPESTORE,
+                                              offered_qos_profiles=[offered_qos(latched)])
+            for topic, (msgtype, latched) in TOPICS.items()}
+
+    def write(self, topic, timestamp_ns, data):
+        """Append one message (CDR bytes) of a topic in ``TOPICS`` at ``timestamp_ns``."""
+        if self.writer is None:
+            self._open()
+        self.writer.write(self.connections[topic], timestamp_ns, bytes(data))
+        self.count += 1
+
+    def split(self):
+        """Finish the open storage file, if it holds any message, and list it in metadata.yaml."""
+        if self.writer is None:
+            return
+        writer, self.writer = self.writer, None
+        writer.close()
+        if self.count:
+            _, suffix = STORAGES[self.storage]
+            part = read_metadata(writer.path)
+            (writer.path / (writer.path.name + suffix)).replace(self.path / (writer.path.name + suffix))
+            self.info = merge_metadata(self.info, part)
+            _write_metadata(self.path, self.info)
+        shutil.rmtree(writer.path)
+        if not any((self.path / PARTIAL).iterdir()):
+            (self.path / PARTIAL).rmdir()
+        self.count = 0
+
+    close = split
+
+
+def serialize(msg, msgtype):
+    """CDR bytes of a rosbags message (equal to rclpy's serialize_message of the same message)."""
+    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
+
+
+def string_message(data):
+    """A std_msgs/String as rosbags builds it."""
+    return TYPESTORE.types[STRING](data=data)
+
+
+def messages(path, topics=None):
+    """Yield (topic, timestamp_ns, message) from the bag at ``path``, file by file, in write order."""
+    read_metadata(path)
+    with Reader(path) as reader:
+        wanted = [c for c in reader.connections if topics is None or c.topic in topics]
+        if not wanted:
+            return
+        for connection, timestamp, data in reader.messages(connections=wanted):
+            yield connection.topic, timestamp, TYPESTORE.deserialize_cdr(data, connection.msgtype)

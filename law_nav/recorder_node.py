@@ -1,0 +1,114 @@
+"""The recorder node (``ros2 run law_nav recorder``): record a live law_nav graph into a rosbag2 bag.
+
+It subscribes to every topic of ``law_nav.bag.TOPICS`` with ``raw=True`` (the CDR bytes go to the
+bag untouched, stamped with the node clock at reception, as ``ros2 bag record`` does) and closes
+the bag cleanly on Ctrl-C or SIGTERM. Parameters: ``bag`` (directory; an existing bag is appended
+to), ``storage`` (mcap | sqlite3) and ``split_outcomes`` (finish a storage file after every N
+``/outcome`` messages; 0: only at exit). See ``msg_docs/bag.md``.
+"""
+import importlib
+import sys
+import time
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from law_nav.bag import TOPICS, BagError, BagWriter
+
+DEPTH = 1000   # messages a subscription queues while the writer is busy
+
+
+def message_class(msgtype):
+    """The rclpy class of a type name such as ``std_msgs/msg/String``."""
+    package, kind, name = msgtype.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), name)
+
+
+def subscription_qos(latched):
+    """Reliable, deep enough that no burst is dropped; transient local for latched topics.
+
+    Transient local makes a latched topic's current message recorded too.
+    """
+    return QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
+class Recorder:
+    """Raw subscriptions on ``node`` that write every message of ``TOPICS`` to ``writer``.
+
+    ``listen(topic, fn)`` adds a callback run with the raw bytes after they are written, so
+    whoever listens knows the message is in the bag.
+    """
+
+    def __init__(self, node, writer):
+        """Subscribe ``node`` to every recorded topic."""
+        self.node, self.writer, self.listeners = node, writer, {}
+        for topic, (msgtype, latched) in TOPICS.items():
+            node.create_subscription(message_class(msgtype), topic,
+                                     lambda data, topic=topic: self._on_message(topic, data),
+                                     subscription_qos(latched), raw=True)
+
+    def listen(self, topic, fn):
+        """Call ``fn(data)`` with each message of ``topic`` once it is written."""
+        self.listeners.setdefault(topic, []).append(fn)
+
+    def _on_message(self, topic, data):
+        self.writer.write(topic, self.node.get_clock().now().nanoseconds, data)
+        for fn in self.listeners.get(topic, []):
+            fn(data)
+
+
+class RecorderNode(Node):
+    """Record ``TOPICS`` from whatever graph is running into the bag named by parameter ``bag``."""
+
+    def __init__(self, **kwargs):
+        """Declare the parameters and subscribe; raise BagError if the bag cannot be written."""
+        super().__init__('recorder', **kwargs)
+        default = time.strftime('law_nav_%Y_%m_%d-%H_%M_%S')
+        bag = self.declare_parameter('bag', default, ParameterDescriptor(
+            description='bag directory to write; an existing law_nav bag is appended to')).value
+        storage = self.declare_parameter('storage', 'mcap', ParameterDescriptor(
+            description='storage plugin of new files: mcap (default, as Jazzy records) or sqlite3')).value
+        self.split_every = self.declare_parameter('split_outcomes', 0, ParameterDescriptor(
+            description='finish a storage file after every N /outcome messages (0: only at exit)')).value
+        self.writer = BagWriter(bag, storage)
+        self.outcomes = 0
+        Recorder(self, self.writer).listen('/outcome', self._on_outcome)
+        self.get_logger().info(f'recording {", ".join(TOPICS)} into {bag} ({storage})')
+
+    def _on_outcome(self, _):
+        self.outcomes += 1
+        if self.split_every and self.outcomes % self.split_every == 0:
+            self.writer.split()
+
+    def destroy_node(self):
+        """Finish the open storage file, then destroy the node."""
+        self.writer.close()
+        super().destroy_node()
+
+
+def main(args=None):
+    """Record until Ctrl-C or SIGTERM; return 1 if the bag cannot be written."""
+    rclpy.init(args=args)
+    try:
+        node = RecorderNode()
+    except BagError as e:
+        print(f'recorder: {e}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
