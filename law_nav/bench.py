@@ -73,7 +73,7 @@ def decode_rate(policy, examples, decode):
 def bench_decode(models, n):
     """Throughput of greedy and beam, member-00 and the ensemble, and the loop ratio."""
     name = train.MAPS[0]
-    examples = evaluate.test_examples('single', name)[:n]
+    examples = evaluate.examples_of('single', name)[:n]
     folder = evaluate.fold_folder(models, name)
     ensemble, one = load_policy(folder), load_policy(folder, members=1)
     out = {f'{decode}_{label}_sentences_per_second': decode_rate(p, examples, decode)

@@ -8,6 +8,7 @@ test map is decoded by the models that never saw it, and scores are size-weighte
   multi   each paragraph of Paragraph.xml that has sentences (702 of 706), sentence by sentence from
           the paragraph's start pose; success = final x, y equal its gold path's final x, y.
 ``within``: the fraction whose final node is at most d halls from the gold final node (Table 3).
+Scoring is ``law_nav.metrics`` (shared with ``law-nav score``).
 """
 import argparse
 import json
@@ -17,38 +18,18 @@ from pathlib import Path
 
 import torch
 
-from law_nav import beam_search, corpus, greedy, train
+from law_nav import beam_search, corpus, greedy, metrics, train
 from law_nav.checkpoint import ModelError, load_policy
 from law_nav_sim.world import WorldError
 
-DISTANCES = (0, 1, 2, 3)
 
-
-def test_examples(task, name):
+def examples_of(task, name):
     """The single sentences or (non-empty) paragraphs of map ``name``, each with its sentences."""
     sentences = {e.id: e for e in corpus.load_single()}
     if task == 'single':
         return [(e, [e.tokens]) for e in sentences.values() if e.map == name]
     return [(p, [sentences[i].tokens for i in p.sentence_ids])
             for p in corpus.load_paragraphs() if p.map == name and p.sentence_ids]
-
-
-def success(task, final, goal):
-    """Single: the exact pose; multi: the cell only."""
-    return tuple(final) == tuple(goal) if task == 'single' else tuple(final[:2]) == tuple(goal[:2])
-
-
-def score(results):
-    """Aggregate [(example, task, final pose)] into n, accuracy, per_map and within."""
-    per_map = {}
-    for e, task, final in results:
-        per_map.setdefault(e.map, []).append(success(task, final, e.goal))
-    hops = [corpus.world(e.map).hops(final, e.goal) for e, _, final in results]
-    n = len(results)
-    return {'n': n,
-            'accuracy': sum(map(sum, per_map.values())) / n if n else 0.0,
-            'per_map': {m: {'n': len(v), 'accuracy': sum(v) / len(v)} for m, v in sorted(per_map.items())},
-            'within': {str(d): sum(h <= d for h in hops) / n if n else 0.0 for d in DISTANCES}}
 
 
 def fold_folder(models, name):
@@ -64,18 +45,19 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
     for name in maps:
         policy = load_policy(fold_folder(models, name), members)
         world = corpus.world(name)
-        for e, sentences in test_examples(task, name)[:limit]:
+        for e, sentences in examples_of(task, name)[:limit]:
             if decode == 'beam':
                 actions, poses = beam_search.follow(policy, world, e.start, sentences, beam)
             else:
                 actions, poses = greedy.follow(policy, world, e.start, sentences)
-            results.append((e, task, poses[-1]))
+            results.append(metrics.result(task, e.id, name, e.goal, poses[-1]))
             if predictions is not None:
                 predictions.write(json.dumps({'id': e.id, 'map': name, 'task': task, 'actions': actions,
                                               'final_pose': list(poses[-1])}) + '\n')
     seconds = time.time() - t0
-    return {**score(results), 'task': task, 'decode': decode, 'beam': beam if decode == 'beam' else 1,
-            'members': members, 'models': str(models), 'seconds': seconds}
+    return {**metrics.summarize(results), 'task': task, 'decode': decode,
+            'beam': beam if decode == 'beam' else 1, 'members': members, 'models': str(models),
+            'seconds': seconds}
 
 
 def member_accuracies(models, maps=train.MAPS):
@@ -83,7 +65,7 @@ def member_accuracies(models, maps=train.MAPS):
     table, correct, n = train.Table(), 0, 0
     for name in maps:
         policy = load_policy(fold_folder(models, name))
-        data = train.Data([e for e, _ in test_examples('single', name)], policy.vocab, table)
+        data = train.Data([e for e, _ in examples_of('single', name)], policy.vocab, table)
         M, B = policy.model.members, len(data)
         rows = train.greedy_rows(policy.model, table, data.tokens.expand(M, B, -1),
                                  data.lengths.expand(M, B), data.start.expand(M, B))

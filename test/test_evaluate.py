@@ -3,33 +3,25 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import corpus, evaluate, train
-from law_nav.corpus import Example
+from law_nav import corpus, evaluate, metrics, train
 from law_nav_sim.world import Pose
 
 
-def example(goal, name='grid', i='1-1'):
-    return Example(i, name, '', [], goal, [goal], ['stop'])
+def run(task, goal, final):
+    return metrics.result(task, '1-1', 'grid', goal, final)
 
 
 @needs_corpus
 def test_scores_on_hand_made_cases():
     goal = Pose(1, 6, 90)
-    results = [(example(goal), 'single', Pose(1, 6, 90)),     # exact
-               (example(goal), 'single', Pose(1, 6, 0)),      # right cell, wrong heading
-               (example(goal), 'multi', Pose(1, 6, 0)),       # multi ignores the heading
-               (example(goal), 'multi', Pose(1, 7, 0))]       # one hall away
-    s = evaluate.score(results)
+    results = [run('single', goal, Pose(1, 6, 90)),     # exact
+               run('single', goal, Pose(1, 6, 0)),      # right cell, wrong heading
+               run('multi', goal, Pose(1, 6, 0)),       # multi ignores the heading
+               run('multi', goal, Pose(1, 7, 0))]       # one hall away
+    s = metrics.summarize(results)
     assert s['n'] == 4 and s['accuracy'] == 0.5
     assert s['per_map'] == {'grid': {'n': 4, 'accuracy': 0.5}}
     assert s['within'] == {'0': 0.75, '1': 1.0, '2': 1.0, '3': 1.0}
-
-
-def test_success_rules():
-    assert evaluate.success('single', (1, 2, 90), (1, 2, 90))
-    assert not evaluate.success('single', (1, 2, 0), (1, 2, 90))
-    assert evaluate.success('multi', (1, 2, 0), (1, 2, 90))
-    assert not evaluate.success('multi', (1, 3, 90), (1, 2, 90))
 
 
 @needs_corpus
@@ -45,9 +37,9 @@ def test_split_by_paragraph_does_not_leak():
 
 @needs_corpus
 def test_multi_examples_are_paragraphs_with_sentences():
-    paragraphs = [p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.test_examples('multi', name)]
+    paragraphs = [p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.examples_of('multi', name)]
     assert len(paragraphs) == 702
-    p, sentences = evaluate.test_examples('multi', 'grid')[0]
+    p, sentences = evaluate.examples_of('multi', 'grid')[0]
     assert len(sentences) == len(p.sentence_ids) and p.start == p.path[0]
 
 
