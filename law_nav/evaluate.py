@@ -60,12 +60,12 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
             'seconds': seconds}
 
 
-def member_accuracies(models, maps=train.MAPS):
+def member_accuracies(models, maps=train.MAPS, limit=None):
     """Greedy single-sentence accuracy of every member alone, size-weighted over the folds (M,)."""
     table, correct, n = train.Table(), 0, 0
     for name in maps:
         policy = load_policy(fold_folder(models, name))
-        data = train.Data([e for e, _ in examples_of('single', name)], policy.vocab, table)
+        data = train.Data([e for e, _ in examples_of('single', name)[:limit]], policy.vocab, table)
         M, B = policy.model.members, len(data)
         rows = train.greedy_rows(policy.model, table, data.tokens.expand(M, B, -1),
                                  data.lengths.expand(M, B), data.start.expand(M, B))

@@ -52,7 +52,7 @@ def measure(models, limit=None, progress=print):
                 progress(f'{protocol} {task} {decode} members={members or "all"}: '
                          f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
                 runs.append(r)
-    alone = {p: evaluate.member_accuracies(Path(models) / p) for p in PROTOCOLS}
+    alone = {p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in PROTOCOLS}
     folds = {}
     for protocol in PROTOCOLS + ('default',):
         for name in (MAPS if protocol != 'default' else ('',)):
@@ -135,7 +135,8 @@ def render(results, models='models'):
                    f'{100 * mean(f["valid_accuracy"]):.2f} | {f["train_seconds"] / 60:.1f} min | '
                    f'{f["bytes"] / 2 ** 20:.1f} MiB |')
     total = sum(f['bytes'] for f in results['folds'].values())
-    options = next(iter(results['folds'].values()))['options'] if results['folds'] else {}
+    options = {k: v for k, v in next(iter(results['folds'].values()))['options'].items()
+               if k not in ('protocol', 'held_out')} if results['folds'] else {}
     out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options: `{json.dumps(options)}`. '
             'Training time is the wall clock of one batched run that trains all members of a fold '
             'together on 1 CPU thread (the machine was shared).', '',

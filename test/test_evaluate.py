@@ -3,7 +3,7 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import corpus, evaluate, metrics, train
+from law_nav import evaluate, metrics, report, train
 from law_nav_sim.world import Pose
 
 
@@ -44,23 +44,31 @@ def test_multi_examples_are_paragraphs_with_sentences():
 
 
 @needs_corpus
-def test_tiny_training_run_then_evaluate(tmp_path, capsys):
+def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     for name in ('grid', 'jelly', 'l'):
-        assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(tmp_path / name),
+        assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(tmp_path / 'vdev' / name),
                            '--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16',
                            '--emb', '16', '--quiet']) == 0
-    log = [json.loads(line) for line in open(tmp_path / 'grid' / 'train.jsonl')]
+    (tmp_path / 'vtest').symlink_to(tmp_path / 'vdev')
+    log = [json.loads(line) for line in open(tmp_path / 'vdev' / 'grid' / 'train.jsonl')]
     assert [r['epoch'] for r in log] == [1, 2] and len(log[0]['valid_accuracy_members']) == 2
-    assert sorted(p.name for p in (tmp_path / 'grid').glob('member-*.pt')) == ['member-00.pt', 'member-01.pt']
+    names = sorted(p.name for p in (tmp_path / 'vdev' / 'grid').glob('member-*.pt'))
+    assert names == ['member-00.pt', 'member-01.pt']
     capsys.readouterr()
     predictions = tmp_path / 'pred.jsonl'
     for task, decode in (('single', 'greedy'), ('multi', 'beam')):
-        assert evaluate.main(['--models', str(tmp_path), '--task', task, '--decode', decode, '--beam', '3',
-                              '--limit', '2', '--predictions', str(predictions), '--json']) == 0
+        assert evaluate.main(['--models', str(tmp_path / 'vdev'), '--task', task, '--decode', decode,
+                              '--beam', '3', '--limit', '2', '--predictions', str(predictions),
+                              '--json']) == 0
         out = json.loads(capsys.readouterr().out)
         assert out['n'] == 6 and set(out['per_map']) == {'grid', 'jelly', 'l'}
         assert set(out['within']) == {'0', '1', '2', '3'} and 0 <= out['accuracy'] <= 1
         rows = [json.loads(line) for line in open(predictions)]
         assert len(rows) == 6 and set(rows[0]) == {'id', 'map', 'task', 'actions', 'final_pose'}
     assert evaluate.main(['--models', str(tmp_path / 'nothing'), '--json']) == 1
-    assert corpus.load_single()   # the corpus stays cached and untouched
+    md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
+    argv = ['--models', str(tmp_path), '--limit', '2', '--out', str(md), '--json-out', str(raw)]
+    assert report.main(argv) == 0
+    text = md.read_text()
+    assert '69.98' in text and '| **this repository (vdev)** |' in text and 'Table 3' in text
+    assert len(json.loads(raw.read_text())['runs']) == 16
