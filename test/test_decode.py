@@ -70,3 +70,13 @@ def test_batched_training_rollout_matches_greedy_follow():
         for b, e in enumerate(examples):
             _, poses = greedy.follow(alone, corpus.world(e.map), e.start, [e.tokens], max_steps=7)
             assert table.poses[int(rows[m, b])] == (e.map, poses[-1])
+
+
+@needs_corpus
+def test_bench_loop_policy_decodes_like_the_batched_ensemble():
+    from law_nav.bench import LoopPolicy
+    p = policy(members=3, seed=4)
+    world = corpus.world('grid')
+    start = next(e.start for e in corpus.load_single() if e.map == 'grid')
+    assert greedy.follow(LoopPolicy(p), world, start, SENTENCES, max_steps=6) == \
+        greedy.follow(p, world, start, SENTENCES, max_steps=6)
