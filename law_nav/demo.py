@@ -98,9 +98,8 @@ def run(world, start, text, planner_params, timeout=STARTUP):
 
     try:
         with planner_client('law_nav_demo', on_observation=show_observation) as client:
-            client.spin_until(lambda: alive() and client.observation is not None,
-                              'observation from the sim', timeout)
-            client.wait_planner(timeout)
+            client.spin_until(lambda: alive() and client.observation is not None
+                              and client.planner_ready(), 'sim and planner', timeout)
             print(f'instruction: {text}', flush=True)
             ident = client.send(text, 'demo')
             client.spin_until(lambda: alive() and ident in client.outcomes, 'outcome', timeout)

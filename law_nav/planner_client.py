@@ -43,17 +43,34 @@ class PlannerClient(SimClient):
         self.actions.append(msg.data)
 
 
-    def wait_planner(self, timeout=TIMEOUT):
-        """Wait until the planner subscribes to instructions and publishes outcomes and actions."""
-        self.spin_until(lambda: self.instruction_pub.get_subscription_count() > 0
-                        and self.outcome_sub.get_publisher_count() > 0
-                        and self.action_sub.get_publisher_count() > 1,   # planner and us
-                        'planner (/instruction, /outcome and /action matched)', timeout)
+    def planner_ready(self):
+        """True once the planner subscribes to instructions and publishes outcomes and actions."""
+        return self.instruction_pub.get_subscription_count() > 0 and \
+            self.outcome_sub.get_publisher_count() > 0 and \
+            self.action_sub.get_publisher_count() > 1   # the planner's and our own
 
-    def send(self, text, ident=None, min_seq=None):
-        """Publish one instruction as JSON with an id (made up if not given); return the id."""
+    def wait_planner(self, timeout=TIMEOUT):
+        """Wait until ``planner_ready()``."""
+        self.spin_until(self.planner_ready, 'planner (/instruction, /outcome and /action matched)',
+                        timeout)
+
+    def reset_to(self, start, timeout=TIMEOUT):
+        """Reset the sim to pose ``start``; return its reset observation's seq (for ``min_seq``)."""
+        [result] = self.set_parameters(timeout, start=list(start))
+        if not result.successful:
+            raise ValueError(f'start {list(start)} refused by the sim: {result.reason}')
+        if not (response := self.reset(timeout)).success:
+            raise ValueError(f'/reset refused: {response.message}')
+        return self.observation['seq']
+
+    def send(self, instruction, ident=None, min_seq=None):
+        """Publish a text (or a list of sentences) as a JSON instruction with an id; return the id.
+
+        Without ``ident`` an id is made up.
+        """
         ident = ident or uuid.uuid4().hex[:12]
-        message = {'id': ident, 'text': text}
+        key = 'text' if isinstance(instruction, str) else 'sentences'
+        message = {'id': ident, key: instruction}
         if min_seq is not None:
             message['min_seq'] = min_seq
         self.instruction_pub.publish(String(data=json.dumps(message)))
@@ -64,9 +81,9 @@ class PlannerClient(SimClient):
         self.spin_until(lambda: ident in self.outcomes, f'outcome of instruction {ident}', timeout)
         return self.outcomes[ident]
 
-    def instruct(self, text, timeout=TIMEOUT, **kwargs):
-        """Send one instruction and return its outcome."""
-        return self.outcome(self.send(text, **kwargs), timeout)
+    def instruct(self, instruction, timeout=TIMEOUT, **kwargs):
+        """Send one instruction (see ``send``) and return its outcome."""
+        return self.outcome(self.send(instruction, **kwargs), timeout)
 
 
 @contextmanager

@@ -15,18 +15,11 @@ WALK = ['forward'] * 3            # the walker from the demo start (0, 0, 90) to
 AT_WALL = {'x': 3, 'y': 0, 'heading': 90}
 
 
-def reset(c, start):
-    """Reset the sim to ``start``; return the seq of its reset observation (for min_seq)."""
-    assert c.set_parameters(start=list(start))[0].successful
-    assert c.reset().success
-    return c.observation['seq']
-
-
 def warm_up(c):
     """Run one instruction end to end (so the planner and the sim have matched), then reset the
     sim to the demo start; return the reset's seq, for the next instruction's min_seq."""
     assert c.instruct('go forward', TIMEOUT)['status'] == 'stopped'
-    return reset(c, [0, 0, 90])
+    return c.reset_to([0, 0, 90])
 
 
 @contextmanager

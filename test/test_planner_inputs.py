@@ -3,7 +3,7 @@ import json
 
 import pytest
 from live import sim_process
-from planner_graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process, reset
+from planner_graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process
 from planner_models import walker
 from std_msgs.msg import String
 
@@ -33,7 +33,7 @@ BAD = {
 def test_bad_input_gets_one_outcome_and_the_node_goes_on(queueing, name):
     _, planner, c = queueing
     data, status, why = BAD[name]
-    reset(c, [0, 0, 90])
+    c.reset_to([0, 0, 90])
     before = len(c.outcomes)
     c.instruction_pub.publish(String(data=data))
     c.spin_until(lambda: len(c.outcomes) > before, f'outcome for {name}', TIMEOUT)
@@ -42,14 +42,14 @@ def test_bad_input_gets_one_outcome_and_the_node_goes_on(queueing, name):
     assert len(json.dumps(out)) < 2000
     if status == 'stopped':
         assert out['actions'] == WALK and out['final_pose'] == AT_WALL
-    follow_up = c.instruct('go forward', TIMEOUT, min_seq=reset(c, [0, 0, 90]))
+    follow_up = c.instruct('go forward', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
     assert (follow_up['status'], follow_up['actions']) == ('stopped', WALK)
     assert planner.proc.poll() is None
 
 
 def test_queue_policy_queues_one_and_rejects_the_overflow(queueing):
     sim, _, c = queueing
-    seq = reset(c, [0, 0, 90])
+    seq = c.reset_to([0, 0, 90])
     with paused(sim):
         first_action_of(c, 'go forward', 'A', min_seq=seq)
         c.send('walk to the lamp', 'B')

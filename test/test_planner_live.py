@@ -14,7 +14,6 @@ from planner_graph import (
     first_action_of,
     paused,
     planner_process,
-    reset,
     warm_up,
 )
 from planner_models import HELD_OUT, held_out_model, walker
@@ -24,12 +23,19 @@ from law_nav.checkpoint import load_policy
 from law_nav_sim.world import Pose
 
 
-def follow_on_sim(c, e, **fields):
-    return c.instruct(e.text, TIMEOUT, min_seq=reset(c, e.start), **fields)
-
-
 def sample(examples, n, seed=11):
     return random.Random(seed).sample([e for e in examples if e.map == HELD_OUT], n)
+
+
+def cases(singles, paragraphs):
+    """(example, instruction, sentence tokens): texts the planner splits, and paragraphs also as
+    their own corpus sentences, the way ``law-nav evaluate`` decodes them."""
+    by_id = {e.id: e for e in corpus.load_single()}
+    for e in sample(corpus.load_single(), singles) + sample(corpus.load_paragraphs(), paragraphs):
+        yield e, e.text, [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+        if e.sentence_ids:
+            own = [by_id[i] for i in e.sentence_ids]
+            yield e, [s.text for s in own], [s.tokens for s in own]
 
 
 @needs_corpus
@@ -37,13 +43,11 @@ def sample(examples, n, seed=11):
 def test_closed_loop_equals_offline_decoding_on_a_held_out_map(decode):
     model = held_out_model()
     policy, world = load_policy(model), corpus.world(HELD_OUT)
-    examples = sample(corpus.load_single(), 30 if decode == 'greedy' else 12) + \
-        sample(corpus.load_paragraphs(), 5 if decode == 'greedy' else 3)
-    with sim_process(f'world:={HELD_OUT}', f'start:={list(examples[0].start)}'), \
+    examples = list(cases(*((30, 5) if decode == 'greedy' else (12, 3))))
+    with sim_process(f'world:={HELD_OUT}', f'start:={list(examples[0][0].start)}'), \
             planner_process(model, f'decode:={decode}', 'beam_width:=4'), client() as c:
-        for e in examples:
-            out = follow_on_sim(c, e)
-            sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
+        for e, instruction, sentences in examples:
+            out = c.instruct(instruction, TIMEOUT, min_seq=c.reset_to(e.start))
             if decode == 'greedy':
                 actions, poses = greedy.follow(policy, world, e.start, sentences)
             else:
@@ -51,6 +55,7 @@ def test_closed_loop_equals_offline_decoding_on_a_held_out_map(decode):
             assert out['actions'] == actions, e.id
             assert [Pose(**p) for p in out['poses']] == poses, e.id
             assert out['status'] in ('stopped', 'max_steps') and out['replans'] == 0
+            assert out['sentences'] == len(sentences)
 
 
 def test_reject_policy_rejects_while_busy():
