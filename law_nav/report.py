@@ -6,6 +6,7 @@ numbers and the other systems are quoted from Mei, Bansal & Walter (AAAI 2016), 
 import argparse
 import json
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import torch
@@ -39,19 +40,23 @@ def command(models, protocol, task, decode, members, limit):
     return cmd + (f' --limit {limit}' if limit else '') + ' --json'
 
 
-def measure(models, limit=None, progress=print):
-    """Run every evaluation the report shows; return a JSON-ready dict."""
-    runs = []
-    for protocol in PROTOCOLS:
-        folder = Path(models) / protocol
-        for task in TASKS:
-            for decode, members in SETTINGS:
-                r = evaluate.evaluate(folder, task, decode, 10, MAPS, limit, members)
-                r['command'] = command(models, protocol, task, decode, members, limit)
-                r['protocol'] = protocol
-                progress(f'{protocol} {task} {decode} members={members or "all"}: '
-                         f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
-                runs.append(r)
+def run(job):
+    """One evaluation (a process-pool task): (models, protocol, task, decode, members, limit)."""
+    models, protocol, task, decode, members, limit = job
+    torch.set_num_threads(1)
+    r = evaluate.evaluate(Path(models) / protocol, task, decode, 10, MAPS, limit, members)
+    return {**r, 'protocol': protocol, 'command': command(*job)}
+
+
+def measure(models, limit=None, jobs=1, progress=print):
+    """Run every evaluation the report shows (``jobs`` processes); return a JSON-ready dict."""
+    todo = [(str(models), p, t, d, m, limit) for p in PROTOCOLS for t in TASKS for d, m in SETTINGS]
+    with ProcessPoolExecutor(jobs) as pool:
+        runs = []
+        for r in pool.map(run, todo):
+            progress(f'{r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}: '
+                     f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
+            runs.append(r)
     alone = {p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in PROTOCOLS}
     folds = {}
     for protocol in PROTOCOLS + ('default',):
@@ -181,11 +186,11 @@ def main(argv=None, prog='law-nav report'):
     parser.add_argument('--out', default='docs/RESULTS.md')
     parser.add_argument('--json-out', default='docs/results.json')
     parser.add_argument('--limit', type=int, help='smoke run: only the first N examples per map')
-    parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
+    parser.add_argument('--jobs', type=int, default=2, help='evaluations run in parallel processes')
     args = parser.parse_args(argv)
-    torch.set_num_threads(args.threads)
+    torch.set_num_threads(1)
     try:
-        results = measure(args.models, args.limit)
+        results = measure(args.models, args.limit, args.jobs)
     except ModelError as e:
         parser.exit(1, f'{prog}: {e}\n')
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
