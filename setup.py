@@ -40,6 +40,7 @@ setup(
         'console_scripts': [
             'sim = law_nav_sim.sim_node:main',
             'planner = law_nav.planner_node:main',
+            'recorder = law_nav.recorder_node:main',
             'law-nav = law_nav.cli:main',
         ],
     },

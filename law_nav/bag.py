@@ -49,6 +49,7 @@ def offered_qos(latched):
 def _yaml():
     yaml = YAML(typ='safe')
     yaml.default_flow_style = False
+    yaml.width = 4096   # keep long values (type hashes) on one line
     return yaml
 
 

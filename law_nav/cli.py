@@ -5,10 +5,13 @@ import sys
 COMMANDS = {
     'replay': ('law_nav.replay', 'replay every gold action sequence on its map'),
     'demo': ('law_nav.demo', 'the sim and the planner over DDS, following one instruction'),
+    'bench-planner': ('law_nav.bench_planner', "time the planner's steps and closed loop over DDS"),
     'train': ('law_nav.train', 'train an ensemble on one fold'),
     'evaluate': ('law_nav.evaluate', 'decode a test set with trained models and score it'),
     'report': ('law_nav.report', 'regenerate docs/RESULTS.md from the shipped models'),
     'bench': ('law_nav.bench', 'time training and decoding'),
+    'record': ('law_nav.record', 'run the evaluation through the node graph into a rosbag2 bag'),
+    'score': ('law_nav.score', 'score a recorded bag exactly as evaluate scores'),
 }
 
 

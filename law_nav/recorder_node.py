@@ -10,13 +10,12 @@ import importlib
 import sys
 import time
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from law_nav.bag import TOPICS, BagError, BagWriter
+from law_nav_sim.node_main import run_node
 
 DEPTH = 1000   # messages a subscription queues while the writer is busy
 
@@ -47,10 +46,16 @@ class Recorder:
     def __init__(self, node, writer):
         """Subscribe ``node`` to every recorded topic."""
         self.node, self.writer, self.listeners = node, writer, {}
-        for topic, (msgtype, latched) in TOPICS.items():
-            node.create_subscription(message_class(msgtype), topic,
-                                     lambda data, topic=topic: self._on_message(topic, data),
-                                     subscription_qos(latched), raw=True)
+        self.subscriptions = {
+            topic: node.create_subscription(message_class(msgtype), topic,
+                                            lambda data, topic=topic: self._on_message(topic, data),
+                                            subscription_qos(latched), raw=True)
+            for topic, (msgtype, latched) in TOPICS.items()}
+
+    def matched(self):
+        """Whether every publisher on a recorded topic is matched, so that its messages are recorded."""
+        return all(sub.get_publisher_count() >= self.node.count_publishers(topic)
+                   for topic, sub in self.subscriptions.items())
 
     def listen(self, topic, fn):
         """Call ``fn(data)`` with each message of ``topic`` once it is written."""
@@ -93,21 +98,7 @@ class RecorderNode(Node):
 
 def main(args=None):
     """Record until Ctrl-C or SIGTERM; return 1 if the bag cannot be written."""
-    rclpy.init(args=args)
-    try:
-        node = RecorderNode()
-    except BagError as e:
-        print(f'recorder: {e}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 1
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(RecorderNode, 'recorder', (BagError,), args)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,224 @@
+"""``law-nav record``: run the evaluation through the real node graph and record it into a bag.
+
+The sim and the planner run as separate processes; each test map is followed by a planner on the
+models that never saw it (``DIR/<map>``, as ``law-nav evaluate`` decodes it). For each example, in
+``law-nav evaluate``'s order, this process publishes the example on ``/episode``, resets the sim to
+its world and start pose, sends its sentences on ``/instruction`` and waits for the ``/outcome``.
+A recorder in this process writes every message on the recorded topics into the bag, and the
+next example starts only once the outcome is in it. ``law-nav score BAG`` scores the bag.
+
+Faults lose nothing already done: on Ctrl-C, SIGTERM, a planner or sim that dies, or an
+instruction that times out, the open storage file is finished and the run says what failed;
+``--resume`` continues the bag with the examples it lacks. Layout: ``msg_docs/bag.md``.
+"""
+import argparse
+import json
+import sys
+import uuid
+
+from rclpy.executors import ExternalShutdownException
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import String
+
+from law_nav import corpus, evaluate, score, train
+from law_nav.bag import BagError, BagWriter
+from law_nav.demo import Child, isolate
+from law_nav.planner_client import planner_client
+from law_nav.recorder_node import Recorder
+from law_nav_sim.episode import pose_dict
+from law_nav_sim.sim_node import LATCHED
+
+STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
+ANSWER = 60.0      # seconds for any single answer once running (the planner reports its own timeouts)
+CONFIG = ('task', 'models', 'decode', 'beam')   # what a resumed run must share with the bag
+
+
+def test_set(task, maps, limit):
+    """[(example, sentence texts)]: ``law-nav evaluate``'s examples, in its order."""
+    single = {e.id: e for e in corpus.load_single()}
+    return [(e, [e.text] if task == 'single' else [single[i].text for i in e.sentence_ids])
+            for name in maps for e, _ in evaluate.examples_of(task, name)[:limit]]
+
+
+def episode_message(example, texts, config, ident, index, total):
+    """The ``/episode`` message of one example (msg_docs/episode.md)."""
+    return {**config, 'id': example.id, 'map': example.map,
+            'model': str(evaluate.fold_folder(config['models'], example.map)),
+            'start': pose_dict(example.start), 'goal': pose_dict(example.goal), 'sentences': texts,
+            'sentence_ids': example.sentence_ids or [example.id], 'instruction_id': ident,
+            'index': index, 'total': total}
+
+
+def data(raw):
+    """The JSON payload of a serialized std_msgs/String."""
+    return json.loads(deserialize_message(raw, String).data)
+
+
+class Tape:
+    """What the recorder has written so far, as far as the run needs to know it."""
+
+    def __init__(self, recorder):
+        """Follow the recorded ``/episode``, ``/observation`` and ``/outcome`` messages."""
+        self.episodes, self.outcomes, self.observation = set(), {}, {}
+        recorder.listen('/episode', lambda raw: self.episodes.add(data(raw)['instruction_id']))
+        recorder.listen('/outcome', lambda raw: self.outcomes.setdefault((o := data(raw))['id'], o))
+        recorder.listen('/observation', lambda raw: setattr(self, 'observation', data(raw)))
+
+
+class Session:
+    """The sim, one planner at a time, and this process's client node with its recorder."""
+
+    def __init__(self, client, writer, models, planner_params):
+        """Start recording on ``client``; no process is started yet."""
+        self.client, self.models, self.planner_params = client, models, planner_params
+        self.recorder = Recorder(client, writer)
+        self.tape = Tape(self.recorder)
+        self.episode_pub = client.create_publisher(String, 'episode', LATCHED)
+        self.sim = self.planner = self.map = None
+
+    def children(self):
+        """The running child processes."""
+        return [c for c in (self.sim, self.planner) if c is not None]
+
+    def wait(self, done, what, timeout=ANSWER):
+        """Spin until ``done()``; raise RuntimeError at once if a child process has exited."""
+        def check():
+            for child in self.children():
+                child.check()
+            return done()
+        self.client.spin_until(check, what, timeout)
+
+    def use_map(self, name, start):
+        """Make the sim run world ``name`` and a planner on ``DIR/name`` follow instructions."""
+        if self.sim is None:
+            self.sim = Child('sim', 'law_nav_sim.sim_node',
+                             [f'world:={name}', f'start:=[{",".join(map(str, start))}]'])
+        elif self.map != name:
+            [result] = self.client.set_parameters(ANSWER, world=name)
+            if not result.successful:
+                raise RuntimeError(f'the sim refused world {name}: {result.reason}')
+        if self.map != name:
+            if self.planner is not None:
+                self.planner.stop()
+            folder = evaluate.fold_folder(self.models, name)
+            self.planner = Child('planner', 'law_nav.planner_node',
+                                 [f'model:={folder}', *self.planner_params])
+            self.map = name
+            c = self.client
+            self.wait(lambda: c.observation is not None and c.action_pub.get_subscription_count() > 0
+                      and c.instruction_pub.get_subscription_count() > 0
+                      and c.outcome_sub.get_publisher_count() > 0 and self.recorder.matched(),
+                      f'the sim and a planner on {folder}, all matched', STARTUP)
+
+    def follow(self, episode):
+        """Record one episode (see msg_docs/episode.md) and return its outcome."""
+        ident = episode['instruction_id']
+        self.episode_pub.publish(String(data=json.dumps(episode)))
+        self.wait(lambda: ident in self.tape.episodes, f'/episode {ident} recorded')
+        seq = self.client.reset_to([episode['start'][k] for k in ('x', 'y', 'heading')], ANSWER)
+        self.wait(lambda: self.tape.observation.get('seq', 0) >= seq, f'reset observation {seq} recorded')
+        number = self.tape.observation['episode']
+        self.client.send(episode['sentences'], ident, min_seq=seq)
+        self.wait(lambda: ident in self.tape.outcomes, f'outcome of {ident}')
+        outcome = self.tape.outcomes[ident]
+        if outcome['status'] == 'stopped':   # the sim's end of the episode goes with it in the bag
+            self.wait(lambda: (self.tape.observation['episode'], self.tape.observation['result'])
+                      == (number, 'stopped'), f'sim episode {number} stopped')
+        return outcome
+
+    def close(self):
+        """Stop the planner and the sim."""
+        for child in self.children():
+            child.stop()
+
+
+def progress(done, total, example, outcome):
+    """One-line progress bar on stderr."""
+    width = 30
+    filled = width * done // max(total, 1)
+    print(f'\r[{"#" * filled}{"." * (width - filled)}] {done}/{total} {example.map} {example.id} '
+          f'{outcome["status"]:<9}', end='' if done < total else '\n', file=sys.stderr, flush=True)
+
+
+def resumable(path, config):
+    """Example ids the bag at ``path`` has finished; raise BagError if its runs differ from ``config``."""
+    found = score.episodes(path)
+    for key in CONFIG:
+        theirs = {e.get(key) for e in found} - {config[key]}
+        if theirs:
+            raise BagError(f'{path} was recorded with {key} {sorted(map(str, theirs))}, '
+                           f'not {config[key]}: resume it with the same settings')
+    return set(score.finished(found))
+
+
+def record(args):
+    """Record the run; return (status, lines to report)."""
+    writer = BagWriter(args.bag, args.storage)
+    config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
+              'beam': args.beam if args.decode == 'beam' else 1}
+    if writer.info and not args.resume:
+        raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
+    earlier = resumable(args.bag, config) if writer.info else set()
+    todo = [(e, t) for e, t in test_set(args.task, args.map or train.MAPS, args.limit) if e.id not in earlier]
+    lines = [f'{len(earlier)} example(s) were finished earlier'] if earlier else []
+    lines += [f'ignoring unfinished storage files of a killed recording: {p}' for p in writer.abandoned()]
+    run = uuid.uuid4().hex[:8]
+    failed, recorded, status, cause, session = [], 0, 0, '', None
+    planner_params = [f'decode:={args.decode}', f'beam_width:={args.beam}']
+    isolate()
+    try:
+        with planner_client('law_nav_record') as client:
+            session = Session(client, writer, args.models, planner_params)
+            for i, (e, texts) in enumerate(todo):
+                session.use_map(e.map, e.start)
+                outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)))
+                if outcome['status'] in score.FINISHED:
+                    recorded += 1
+                else:
+                    failed.append(f'{e.id}: {outcome["status"]}: {outcome["reason"]}')
+                if args.split and (i + 1) % args.split == 0:
+                    writer.split()
+                progress(i + 1, len(todo), e, outcome)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        status, cause = 130, 'interrupted'
+    except (RuntimeError, TimeoutError, ValueError) as e:
+        status, cause = 1, str(e)
+    finally:
+        if session is not None:
+            session.close()
+        writer.close()
+    lines.append(f'recorded {recorded} finished episode(s) into {args.bag}')
+    if status:
+        lines.append(f'stopped early ({cause}); the episode in flight was not finished')
+    lines += [f'failed: {f}' for f in failed]
+    left = len(todo) - recorded
+    if left:
+        lines.append(f'{left} example(s) not finished: run the same command with --resume to finish them')
+        status = status or 1
+    return status, lines
+
+
+def main(argv=None, prog='law-nav record'):
+    """Record the run and report; exit 0 when every example is finished, 130 on Ctrl-C, else 1."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--models', required=True, help='folder of per-map model folders')
+    parser.add_argument('--task', choices=('single', 'multi'), default='single')
+    parser.add_argument('--map', choices=train.MAPS, action='append', help='only this test map (repeatable)')
+    parser.add_argument('--limit', type=int, help='only the first N examples of each map')
+    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy')
+    parser.add_argument('--beam', type=int, default=10, help='beam width (--decode beam)')
+    parser.add_argument('--bag', required=True, help='bag directory to write')
+    parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    parser.add_argument('--split', type=int, default=100,
+                        help='finish a storage file after every N episodes (default 100; 0: one per run)')
+    parser.add_argument('--resume', action='store_true', help='continue an existing bag')
+    args = parser.parse_args(argv)
+    try:
+        status, lines = record(args)
+    except BagError as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        return 1
+    for line in lines:
+        print(f'{prog}: {line}', file=sys.stderr if status else sys.stdout)
+    return status

@@ -1,0 +1,105 @@
+"""``law-nav score BAG``: accuracy, the distance table and per-example results from a bag alone.
+
+Reads the bag's ``/episode`` and ``/outcome`` messages (``msg_docs/bag.md``). An episode is
+finished when the outcome of its instruction (``instruction_id``) has status ``stopped`` or
+``max_steps``, the two ways ``law-nav evaluate``'s decoders end; its final pose is the outcome's.
+Each example counts once (its first finished episode). Scoring is ``law_nav.metrics``, as in
+``law-nav evaluate``, and ``--json`` prints the same keys as ``law-nav evaluate --json``.
+"""
+import argparse
+import json
+import sys
+
+from law_nav import bag, metrics
+from law_nav_sim.world import Pose, WorldError
+
+FINISHED = ('stopped', 'max_steps')
+
+
+def as_pose(d):
+    """A pose dict {x, y, heading} as a Pose."""
+    return Pose(d['x'], d['y'], d['heading'])
+
+
+def episodes(path):
+    """The bag's episodes in order: each ``/episode`` message (a dict) with its ``outcome`` or None.
+
+    A latched ``/episode`` recorded twice (a recorder joining late) counts once.
+    """
+    found = {}
+    for topic, _, msg in bag.messages(path, ('/episode', '/outcome')):
+        try:
+            data = json.loads(msg.data)
+        except ValueError:
+            continue
+        if topic == '/episode':
+            found.setdefault(data.get('instruction_id'), {**data, 'outcome': None})
+        elif (e := found.get(data.get('id'))) is not None and e['outcome'] is None:
+            e['outcome'] = data
+    return list(found.values())
+
+
+def finished(episodes):
+    """{example id: episode} of the finished episodes, the first one of each example."""
+    done = {}
+    for e in episodes:
+        if e['outcome'] and e['outcome']['status'] in FINISHED and e['outcome']['final_pose']:
+            done.setdefault(e['id'], e)
+    return done
+
+
+def score(path):
+    """Return (report with ``law-nav evaluate --json``'s keys, per-example rows, unfinished ids)."""
+    found = episodes(path)
+    done = finished(found)
+    tasks = {e['task'] for e in done.values()}
+    if len(tasks) > 1:
+        raise bag.BagError(f'{path} mixes tasks {sorted(tasks)}; score one task per bag')
+    rows = []
+    for e in done.values():
+        final = as_pose(e['outcome']['final_pose'])
+        row = metrics.result(e['task'], e['id'], e['map'], as_pose(e['goal']), final)
+        rows.append({**row, 'task': e['task'], 'status': e['outcome']['status'],
+                     'actions': e['outcome']['actions'], 'final_pose': list(final)})
+    first = next(iter(done.values()), {})
+    info = bag.read_metadata(path)
+    report = {**metrics.summarize(rows), 'task': first.get('task'), 'decode': first.get('decode'),
+              'beam': first.get('beam'), 'members': None, 'models': first.get('models'),
+              'seconds': info['duration']['nanoseconds'] / 1e9}
+    unfinished = list(dict.fromkeys(e['id'] for e in found if e['id'] not in done))
+    return report, rows, unfinished
+
+
+def main(argv=None, prog='law-nav score'):
+    """Print the scores of a bag (one JSON object with --json)."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('bag', help='bag directory written by law-nav record or the recorder node')
+    parser.add_argument('--predictions', help='write JSON lines {id, map, task, actions, final_pose}, '
+                                              'as law-nav evaluate --predictions does')
+    parser.add_argument('--json', action='store_true', help='print one JSON object')
+    args = parser.parse_args(argv)
+    try:
+        report, rows, unfinished = score(args.bag)
+    except (bag.BagError, WorldError) as e:
+        print(f'{prog}: {e}', file=sys.stderr)
+        return 1
+    if args.predictions:
+        with open(args.predictions, 'w') as out:
+            for r in rows:
+                out.write(json.dumps({k: r[k] for k in ('id', 'map', 'task', 'actions', 'final_pose')})
+                          + '\n')
+    if unfinished:
+        print(f'{prog}: {len(unfinished)} example(s) without a finished episode, not scored: '
+              + ' '.join(unfinished), file=sys.stderr)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    for r in rows:
+        print(f'{r["id"]:>8} {r["map"]:<5} {r["status"]:<9} {"ok  " if r["success"] else "miss"} '
+              f'hops {r["hops"]} final {tuple(r["final_pose"])}')
+    print(f'{report["task"]} {report["decode"]}: accuracy {100 * report["accuracy"]:.2f} on {report["n"]}')
+    for m, r in report['per_map'].items():
+        print(f'  {m}: {100 * r["accuracy"]:.2f} on {r["n"]}')
+    print('  within ' + ' '.join(f'{d}: {100 * v:.2f}' for d, v in report['within'].items()))
+    return 0
