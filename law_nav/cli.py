@@ -10,6 +10,8 @@ COMMANDS = {
     'evaluate': ('law_nav.evaluate', 'decode a test set with trained models and score it'),
     'report': ('law_nav.report', 'regenerate docs/RESULTS.md from the shipped models'),
     'bench': ('law_nav.bench', 'time training and decoding'),
+    'record': ('law_nav.record', 'run the evaluation through the node graph into a rosbag2 bag'),
+    'score': ('law_nav.score', 'score a recorded bag exactly as evaluate scores'),
 }
 
 
