@@ -18,16 +18,16 @@ from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML
 
 STRING, POSE2D = 'std_msgs/msg/String', 'geometry_msgs/msg/Pose2D'
-# topic -> (type, latched). Latched topics are reliable + transient local, depth 1; the others
-# reliable + volatile, depth 10, as their publishers offer them (msg_docs/).
+# topic -> (type, latched, depth): the QoS their publishers offer (msg_docs/), recorded in metadata.yaml.
+# Latched topics are reliable + transient local; the others reliable + volatile.
 TOPICS = {
-    '/episode': (STRING, True),
-    '/instruction': (STRING, False),
-    '/observation': (STRING, True),
-    '/pose': (POSE2D, True),
-    '/action': (STRING, False),
-    '/episode_end': (STRING, True),
-    '/outcome': (STRING, False),
+    '/episode': (STRING, True, 1),
+    '/instruction': (STRING, False, 100),
+    '/observation': (STRING, True, 1),
+    '/pose': (POSE2D, True, 1),
+    '/action': (STRING, False, 10),
+    '/episode_end': (STRING, True, 1),
+    '/outcome': (STRING, False, 100),
 }
 STORAGES = {'mcap': (StoragePlugin.MCAP, '.mcap'), 'sqlite3': (StoragePlugin.SQLITE3, '.db3')}
 PARTIAL = '.partial'   # storage files being written, inside the bag directory
@@ -38,10 +38,10 @@ class BagError(RuntimeError):
     """A bag that cannot be opened, read or appended to."""
 
 
-def offered_qos(latched):
+def offered_qos(latched, depth):
     """The QoS recorded for a topic (``offered_qos_profiles`` in metadata.yaml)."""
     infinite = QosTime(9223372036, 854775807)   # RMW_DURATION_INFINITE, as ros2 bag writes it
-    return Qos(QosHistory.KEEP_LAST, 1 if latched else 10, QosReliability.RELIABLE,
+    return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE,
                QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
                infinite, infinite, QosLiveliness.AUTOMATIC, infinite, False)
 
@@ -130,8 +130,8 @@ class BagWriter:
         self.writer.open()
         self.connections = {
             topic: self.writer.add_connection(topic, msgtype, typestore=TYPESTORE,
-                                              offered_qos_profiles=[offered_qos(latched)])
-            for topic, (msgtype, latched) in TOPICS.items()}
+                                              offered_qos_profiles=[offered_qos(latched, depth)])
+            for topic, (msgtype, latched, depth) in TOPICS.items()}
 
     def write(self, topic, timestamp_ns, data):
         """Append one message (CDR bytes) of a topic in ``TOPICS`` at ``timestamp_ns``."""
@@ -158,16 +158,6 @@ class BagWriter:
         self.count = 0
 
     close = split
-
-
-def serialize(msg, msgtype):
-    """CDR bytes of a rosbags message (equal to rclpy's serialize_message of the same message)."""
-    return bytes(TYPESTORE.serialize_cdr(msg, msgtype))
-
-
-def string_message(data):
-    """A std_msgs/String as rosbags builds it."""
-    return TYPESTORE.types[STRING](data=data)
 
 
 def messages(path, topics=None):

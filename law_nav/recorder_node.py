@@ -50,7 +50,7 @@ class Recorder:
             topic: node.create_subscription(message_class(msgtype), topic,
                                             lambda data, topic=topic: self._on_message(topic, data),
                                             subscription_qos(latched), raw=True)
-            for topic, (msgtype, latched) in TOPICS.items()}
+            for topic, (msgtype, latched, _) in TOPICS.items()}
 
     def matched(self):
         """Whether every publisher on a recorded topic is matched, so that its messages are recorded."""
