@@ -1,0 +1,54 @@
+"""msg_docs/planner.md and outcome.md are complete and true."""
+import json
+import re
+
+from conftest import REPO
+from planner_graph import TIMEOUT, client, planner_process
+from planner_models import walker
+from rclpy.parameter_client import AsyncParameterClient
+
+from law_nav.planner import Job, Settings, outcome
+
+DOCS = REPO / 'msg_docs'
+INFRASTRUCTURE = ('/rosout', '/parameter_events', '/planner/')   # every node has these
+STATUSES = {'stopped', 'max_steps', 'timeout', 'rejected', 'preempted'}
+
+
+def table_rows(page):
+    """{name: [cells after the name]} for the table rows of a page that start with a `name`."""
+    rows = re.findall(r'^\| `([/\w]+)` \|(.*)\|$', (DOCS / page).read_text(), re.M)
+    return {name: [c.strip() for c in rest.split('|')] for name, rest in rows}
+
+
+def shown(default):
+    return f'`{default}`' if default != '' else "`''`"
+
+
+def test_every_endpoint_and_parameter_of_the_planner_is_documented():
+    rows = table_rows('planner.md')
+    with planner_process(walker()), client(sim=False) as c:
+        c.spin_until(lambda: 'planner' in c.get_node_names(), 'the planner in the graph', TIMEOUT)
+        graph = (c.get_publisher_names_and_types_by_node('planner', '/')
+                 + c.get_subscriber_names_and_types_by_node('planner', '/'))
+        parameters = AsyncParameterClient(c, 'planner')
+        c.spin_until(parameters.services_are_ready, 'planner parameter services', TIMEOUT)
+        names = parameters.list_parameters()
+        c.spin_until(names.done, 'parameter list', TIMEOUT)
+    endpoints = {name: types[0] for name, types in graph if not name.startswith(INFRASTRUCTURE)}
+    assert {name: rows[name][1].split()[0].strip('`') for name in endpoints} == endpoints
+    for name in endpoints:
+        assert (DOCS / f'{name[1:]}.md').is_file()
+    standard = {'use_sim_time', 'start_type_description_service'}   # every node has these
+    assert set(names.result().result.names) - standard == {'model', *Settings.descriptions()}
+    for name, (default, _) in Settings.descriptions().items():
+        assert rows[name][1] == shown(default), name
+
+
+def test_the_outcome_page_documents_every_key_and_its_example_is_one():
+    rows = table_rows('outcome.md')
+    real = outcome(Job('1', 'go', ['go']), 'stopped', 'why')
+    assert set(rows) == set(real) | STATUSES
+    [example] = [json.loads(b) for b in re.findall(r'```json\n(.*?)```',
+                                                   (DOCS / 'outcome.md').read_text(), re.S)]
+    assert {k: type(v) for k, v in example.items()} == \
+        {k: type(v) for k, v in {**real, 'final_pose': {}}.items()}
