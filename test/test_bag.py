@@ -1,0 +1,101 @@
+"""law_nav.bag: split rosbag2 bags that rosbags' Reader and the mcap library both read back."""
+import pytest
+from geometry_msgs.msg import Pose2D
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import serialize_message
+from rosbags.rosbag2 import Reader
+from std_msgs.msg import String
+
+from law_nav import bag
+
+
+def sample():
+    """(topic, timestamp, rclpy message) for every recorded topic, twice."""
+    out = []
+    for i in range(2):
+        for topic, (msgtype, _, _) in bag.TOPICS.items():
+            msg = Pose2D(x=float(i), y=2.0, theta=1.5) if msgtype == bag.POSE2D \
+                else String(data=f'{topic} {i} ✓')
+            out.append((topic, 1_000 + 10 * len(out), msg))
+    return out
+
+
+def write(path, storage, messages, split_every):
+    writer = bag.BagWriter(path, storage)
+    for n, (topic, t, msg) in enumerate(messages, 1):
+        writer.write(topic, t, serialize_message(msg))
+        if n % split_every == 0:
+            writer.split()
+    writer.close()
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_split_bag_reads_back_byte_for_byte_and_appends(tmp_path, storage):
+    path, messages = tmp_path / 'run', sample()
+    half = len(messages) // 2
+    write(path, storage, messages[:half], split_every=3)
+    write(path, storage, messages[half:], split_every=100)   # a second run appends one file
+    suffix = bag.STORAGES[storage][1]
+    files = [f'run_{i}{suffix}' for i in range(4)]
+    assert sorted(p.name for p in path.iterdir()) == sorted(files + ['metadata.yaml'])
+
+    info = bag.read_metadata(path)
+    assert info['version'] == 9 and info['storage_identifier'] == storage
+    assert info['relative_file_paths'] == files == [f['path'] for f in info['files']]
+    assert [f['message_count'] for f in info['files']] == [3, 3, 1, 7]
+    assert info['message_count'] == len(messages)
+    assert info['starting_time']['nanoseconds_since_epoch'] == messages[0][1]
+    assert info['duration']['nanoseconds'] == messages[-1][1] - messages[0][1]
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info['topics_with_message_count']}
+    assert counts == {topic: 2 for topic in bag.TOPICS}
+    for t in info['topics_with_message_count']:
+        meta = t['topic_metadata']
+        assert meta['type'] == bag.TOPICS[meta['name']][0] and meta['serialization_format'] == 'cdr'
+        assert meta['type_description_hash'].startswith('RIHS01_')
+        [qos] = meta['offered_qos_profiles']
+        assert qos['durability'] == ('transient_local' if bag.TOPICS[meta['name']][1] else 'volatile')
+
+    with Reader(path) as reader:
+        raw = [(c.topic, t, bytes(d)) for c, t, d in reader.messages()]
+    assert raw == [(topic, t, serialize_message(msg)) for topic, t, msg in messages]
+    decoded = [(topic, t, m.data if topic != '/pose' else m.x) for topic, t, m in bag.messages(path)]
+    assert decoded == [(topic, t, msg.data if topic != '/pose' else msg.x) for topic, t, msg in messages]
+    assert [m for m in bag.messages(path, ('/nothing',))] == []
+
+    if storage == 'mcap':   # every file opens on its own with the mcap library's ROS 2 decoder
+        seen = []
+        for f in files:
+            with open(path / f, 'rb') as stream:
+                reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+                seen += [(c.topic, m.log_time, d) for _, c, m, d in reader.iter_decoded_messages()]
+        assert [(topic, t) for topic, t, _ in seen] == [(topic, t) for topic, t, _ in messages]
+        assert [m.data for topic, _, m in seen if topic == '/outcome'] == ['/outcome 0 ✓', '/outcome 1 ✓']
+
+
+def test_a_hard_killed_writer_loses_only_its_open_file(tmp_path):
+    path = tmp_path / 'run'
+    write(path, 'mcap', sample()[:4], split_every=4)
+    dead = bag.BagWriter(path)
+    dead.write('/action', 5_000, serialize_message(String(data='forward')))
+    dead.writer.abort()   # as if the process were killed: no close, no metadata
+    again = bag.BagWriter(path)
+    assert again.abandoned() == [str(path / '.partial' / 'run_1' / 'run_1.mcap')]
+    again.write('/action', 6_000, serialize_message(String(data='left')))
+    again.close()
+    assert bag.read_metadata(path)['relative_file_paths'] == ['run_0.mcap', 'run_2.mcap']
+    assert [m.data for topic, _, m in bag.messages(path, ('/action',))] == ['left']
+
+
+def test_refusals(tmp_path):
+    write(tmp_path / 'run', 'mcap', sample()[:2], split_every=5)
+    with pytest.raises(bag.BagError, match='holds mcap'):
+        bag.BagWriter(tmp_path / 'run', 'sqlite3')
+    with pytest.raises(bag.BagError, match='unknown storage'):
+        bag.BagWriter(tmp_path / 'other', 'rosbag1')
+    (tmp_path / 'stuff').mkdir()
+    (tmp_path / 'stuff' / 'notes.txt').write_text('hello')
+    with pytest.raises(bag.BagError, match='not a bag'):
+        bag.BagWriter(tmp_path / 'stuff')
+    with pytest.raises(bag.BagError, match='no metadata.yaml'):
+        list(bag.messages(tmp_path / 'stuff'))
