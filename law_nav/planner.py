@@ -131,6 +131,16 @@ def parse_instruction(data, number):
     return job, ''
 
 
+def answers(observation, seq, action):
+    """Whether ``observation`` answers ``action``, sent when observation ``seq`` was the latest.
+
+    The answer is the first later observation that echoes the action: observations answering
+    other clients' messages on /action are skipped. A reset answers too: the action is void.
+    """
+    return observation.get('result') == 'reset' or \
+        (observation['seq'] > seq and observation.get('last_action') == action)
+
+
 def count(n, noun):
     """``n`` and ``noun``, plural unless n is 1: '1 action', '3 actions'."""
     return f'{n} {noun}' + ('' if n == 1 else 's')
@@ -216,11 +226,10 @@ class Planner:
         with self._cv:
             latest = self._latest
             if latest is not None and observation['seq'] <= latest['seq'] and not \
-                    (observation['result'] == 'reset' and observation['seq'] < latest['seq']):
+                    (observation.get('result') == 'reset' and observation['seq'] < latest['seq']):
                 return
             self._latest = observation
-            if self._unanswered is not None and (observation['seq'] > self._unanswered[0]
-                                                 or observation['result'] == 'reset'):
+            if self._unanswered is not None and answers(observation, *self._unanswered):
                 self._unanswered = None
             self._cv.notify_all()
 

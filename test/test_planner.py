@@ -4,6 +4,7 @@ import random
 
 import pytest
 from conftest import needs_corpus
+from planner_graph import AT_WALL, WALK
 from planner_models import HELD_OUT, held_out_model, walker
 
 from law_nav import beam_search, corpus, greedy
@@ -155,6 +156,24 @@ def test_bad_settings_are_refused():
                 {'max_chars': 0}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             Planner(policy, Settings(**bad), print, print)
+
+
+class Crowded(InProcess):
+    """Another client's junk and two turns reach the sim before each of the planner's actions."""
+
+    def act(self, action):
+        for other in ('jump', 'left', 'right'):
+            self.planner.observe(self.sim.act(other)[0])
+        super().act(action)
+
+
+def test_other_clients_actions_are_skipped_while_waiting_for_the_answer():
+    loop = Crowded(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    out = loop.run('go forward')
+    assert (out['status'], out['actions'], out['final_pose']) == ('stopped', WALK, AT_WALL)
+    assert loop.sim.seq == 1 + 4 * (len(WALK) + 1)   # each answer came after three others
+    loop.planner.close()
 
 
 def test_no_sim_times_out_then_works_once_it_answers():
