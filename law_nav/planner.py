@@ -198,10 +198,11 @@ class Planner:
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
                  log=print):
-        """Check the settings (ValueError) and start the worker thread."""
+        """Check the settings and the ``world`` they name (ValueError); start the worker thread."""
         if wrong := settings.problems():
             raise ValueError('; '.join(wrong))
         self.policy, self.settings = policy, settings
+        self._worlds = {settings.world: load_world(settings.world)} if settings.world else {}
         self._send_action, self._send_outcome, self._can_send, self._log = \
             send_action, send_outcome, can_send, log
         self._cv = threading.Condition()
@@ -211,7 +212,6 @@ class Planner:
         self._current = None     # the job running
         self._count = 0
         self._closing = False
-        self._worlds = {}
         self._thread = threading.Thread(target=self._work, name='planner', daemon=True)
         self._thread.start()
 
@@ -259,7 +259,8 @@ class Planner:
         if busy and s.busy_policy == 'reject':
             return f'busy with instruction {busy[0].id} (busy_policy reject)'
         if busy and s.busy_policy == 'queue' and len(self._pending) >= s.queue_size:
-            return f'queue full: {len(self._pending)} instructions waiting (queue_size {s.queue_size})'
+            return f'queue full: {count(len(self._pending), "instruction")} waiting (queue_size ' \
+                f'{s.queue_size})'
         if busy and s.busy_policy == 'preempt':
             for other in busy:
                 other.cancel = f'preempted by instruction {job.id}'

@@ -153,7 +153,7 @@ def test_bad_settings_are_refused():
     policy = load_policy(walker())
     for bad in ({'decode': 'sample'}, {'busy_policy': 'drop'}, {'beam_width': 0},
                 {'max_steps': 0}, {'queue_size': -1}, {'observation_timeout': 0.0},
-                {'max_chars': 0}):
+                {'max_chars': 0}, {'world': 'nowhere'}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             Planner(policy, Settings(**bad), print, print)
 

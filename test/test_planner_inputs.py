@@ -56,7 +56,7 @@ def test_queue_policy_queues_one_and_rejects_the_overflow(queueing):
         c.send('turn left', 'C')
         c.spin_until(lambda: 'C' in c.outcomes, 'outcome of C', TIMEOUT)
         assert c.outcomes['C']['status'] == 'rejected'
-        assert 'queue full: 1 instructions waiting (queue_size 1)' in c.outcomes['C']['reason']
+        assert 'queue full: 1 instruction waiting (queue_size 1)' in c.outcomes['C']['reason']
         assert 'A' not in c.outcomes and 'B' not in c.outcomes   # A waits for the paused sim
     a, b = c.outcome('A'), c.outcome('B')
     assert (a['status'], a['actions'], a['final_pose']) == ('stopped', WALK, AT_WALL)
