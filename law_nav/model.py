@@ -27,6 +27,7 @@ class Config:
     dropout: float = 0.2
     aligner: str = 'multi'          # multi: [x_j; h_j] (eq. 7) | high: h_j only | none: uniform
     encoder: str = 'bi'             # bi | uni | none (embeddings straight to the aligner)
+    init: str = 'zero'              # decoder s_0: zero | encoder (tanh of a map of mean_j h_j)
 
     def __post_init__(self):
         """Reject switches the model does not know."""
@@ -34,6 +35,8 @@ class Config:
             raise ValueError(f'unknown aligner {self.aligner!r}')
         if self.encoder not in ('bi', 'uni', 'none'):
             raise ValueError(f'unknown encoder {self.encoder!r}')
+        if self.init not in ('zero', 'encoder'):
+            raise ValueError(f'unknown decoder init {self.init!r}')
 
     @property
     def annotation(self):
@@ -120,6 +123,8 @@ class LAW(nn.Module):
             self.V = Linear(M, c.annotation, c.hidden) if c.encoder != 'none' else None
             self.v = Linear(M, c.hidden, 1, bias=False)
         self.E = Linear(M, c.features, c.hidden)
+        if c.init == 'encoder':
+            self.S0 = Linear(M, c.annotation, c.hidden)
         self.dec = LSTMCell(M, c.hidden + c.context, c.hidden)
         self.Ls = Linear(M, c.hidden, c.hidden, bias=False)
         self.Lz = Linear(M, c.context, c.hidden, bias=False)
@@ -157,10 +162,14 @@ class LAW(nn.Module):
         return torch.stack(out, 2)
 
     def initial_state(self, memory):
-        """The decoder starts from s_0 = c_0 = 0."""
+        """The decoder starts from c_0 = 0 and s_0 = 0, or s_0 = tanh(S0 mean_j h_j) (init 'encoder')."""
         M, B = memory.mask.shape[:2]
         zeros = memory.values.new_zeros(M, B, self.config.hidden)
-        return zeros, zeros
+        if self.config.init == 'zero':
+            return zeros, zeros
+        h = memory.values[..., -self.config.annotation:]                      # h_j is the tail of z
+        mean = (h * memory.mask[..., None]).sum(2) / memory.mask.sum(2, keepdim=True)
+        return torch.tanh(self.S0(mean)), zeros
 
     def attend(self, memory, s_prev):
         """Return the context z_t and the weights alpha_tj (eq. 7-9)."""

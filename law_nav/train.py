@@ -13,6 +13,7 @@ import json
 import random
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -56,6 +57,24 @@ def fold_data(protocol, held_out, seed, policy='right'):
     if protocol == 'vtest':
         return train, [e for e in usable if e.map == held_out]
     return split_by_paragraph(train, seed)
+
+
+def start_variants(examples, policy='right'):
+    """Extra copies of the sentences whose start heading is unknown (-1), started one turn away.
+
+    The corpus resolves -1 as h - 90 (first action ``right``); the copies start at h (no turn) and
+    at h + 90 (first action ``left``), so "face the X" is learnt from the view, not as "turn right".
+    """
+    dropped = {e.id: e for e in corpus.load_single('drop')}
+    extra = []
+    for e in examples:
+        d = dropped[e.id]
+        if d.path == e.path or d.actions is None:
+            continue
+        x, y, h = d.start
+        left = Pose(x, y, (h + 90) % 360)
+        extra += [d, replace(d, start=left, path=[left] + d.path, actions=['left'] + d.actions)]
+    return extra
 
 
 class Table:
@@ -238,6 +257,9 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--emb', type=int, default=100)
     parser.add_argument('--aligner', default='multi', choices=('multi', 'high', 'none'))
     parser.add_argument('--encoder', default='bi', choices=('bi', 'uni', 'none'))
+    parser.add_argument('--init', default='zero', choices=('zero', 'encoder'), help='decoder s_0')
+    parser.add_argument('--start-variants', action='store_true',
+                        help='also train unknown-heading sentences from two other start headings')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--limit', type=int, help='use only the first N train/validation examples')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
@@ -249,8 +271,10 @@ def main(argv=None, prog='law-nav train'):
     train_set, valid_set = fold_data(args.protocol, args.held_out, args.seed)
     if args.limit:
         train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
+    if args.start_variants:
+        train_set = train_set + start_variants(train_set)
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
-              'aligner': args.aligner, 'encoder': args.encoder}
+              'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob('member-*.pt'):

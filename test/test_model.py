@@ -23,7 +23,11 @@ def test_forward_shapes():
 
 
 def test_padding_changes_nothing():
-    model = small(members=2)
+    for init in ('zero', 'encoder'):
+        check_padding(small(members=2, init=init))
+
+
+def check_padding(model):
     short = torch.randint(2, 12, (2, 1, 3))
     padded = torch.cat([short, torch.zeros(2, 1, 4, dtype=torch.long)], -1)
     y = torch.rand(2, 1, 5, 78)
