@@ -23,6 +23,7 @@ PAPER = {('vdev', 'beam'): (69.98, 26.07), ('vtest', 'beam'): (71.05, 30.34),
          ('vdev', 'greedy'): (68.05, 23.93), ('vtest', 'greedy'): (70.56, 27.91)}
 PAPER_WITHIN = {'single': (71.73, 86.62, 92.86, 95.74), 'multi': (26.07, 42.88, 59.54, 72.08)}
 PROTOCOLS = ('vdev', 'vtest')
+README_START, README_END = '<!-- law-nav report: table 1 -->', '<!-- /law-nav report -->'
 TASKS = ('single', 'multi')
 SETTINGS = [('greedy', 1), ('beam', 1), ('greedy', None), ('beam', None)]   # (decode, members)
 
@@ -84,6 +85,30 @@ def find(results, protocol, task, decode, members):
                 == (protocol, task, decode, members))
 
 
+def table1(results):
+    """Table 1 rows: the other systems, the paper's model, ours (markdown lines)."""
+    out = ['| method | single-sentence | multi-sentence |', '|---|---|---|']
+    out += [f'| {name} | {s:.2f} | {"–" if m is None else f"{m:.2f}"} |' for name, s, m in OTHERS]
+    for protocol in PROTOCOLS:
+        s, m = PAPER[(protocol, 'beam')]
+        out.append(f'| Mei et al. 2016 ({protocol}, paper) | {s:.2f} | {m:.2f} |')
+    for protocol in PROTOCOLS:
+        s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in TASKS)
+        out.append(f'| **this repository ({protocol})** | **{pct(s)}** | **{pct(m)}** |')
+    return out
+
+
+def update_readme(path, results):
+    """Replace the text between README's results markers by Table 1 (no-op without the markers)."""
+    text = Path(path).read_text()
+    if README_START not in text or README_END not in text:
+        return False
+    head, rest = text.split(README_START, 1)
+    body = '\n'.join(['', *table1(results), '']) + '\n'
+    Path(path).write_text(head + README_START + body + README_END + rest.split(README_END, 1)[1])
+    return True
+
+
 def render(results, models='models'):
     """Markdown for docs/RESULTS.md."""
     out = ['# Results', '',
@@ -93,15 +118,7 @@ def render(results, models='models'):
            'listed with it (section 6); paper numbers are quoted from Mei, Bansal & Walter (AAAI 2016).', '']
     if results['limit']:
         out += [f'**Smoke run: only the first {results["limit"]} examples per map.**', '']
-    out += ['## 1. Table 1: overall accuracy (beam 10, 10-model ensemble)', '',
-            '| method | single-sentence | multi-sentence |', '|---|---|---|']
-    out += [f'| {name} | {s:.2f} | {"–" if m is None else f"{m:.2f}"} |' for name, s, m in OTHERS]
-    for protocol in PROTOCOLS:
-        s, m = PAPER[(protocol, 'beam')]
-        out.append(f'| Mei et al. 2016 ({protocol}, paper) | {s:.2f} | {m:.2f} |')
-    for protocol in PROTOCOLS:
-        s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in TASKS)
-        out.append(f'| **this repository ({protocol})** | **{pct(s)}** | **{pct(m)}** |')
+    out += ['## 1. Table 1: overall accuracy (beam 10, 10-model ensemble)', ''] + table1(results)
     out += ['', '## 2. Greedy vs beam, one model vs the ensemble', '',
             '| protocol | models | decoding | single | multi | paper single | paper multi |',
             '|---|---|---|---|---|---|---|']
@@ -186,6 +203,7 @@ def main(argv=None, prog='law-nav report'):
     parser.add_argument('--out', default='docs/RESULTS.md')
     parser.add_argument('--json-out', default='docs/results.json')
     parser.add_argument('--limit', type=int, help='smoke run: only the first N examples per map')
+    parser.add_argument('--readme', default='README.md', help="file whose Table 1 block is updated")
     parser.add_argument('--jobs', type=int, default=2, help='evaluations run in parallel processes')
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
@@ -196,5 +214,6 @@ def main(argv=None, prog='law-nav report'):
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json_out).write_text(json.dumps(results, indent=1) + '\n')
     Path(args.out).write_text(render(results, args.models))
-    print(f'wrote {args.out} and {args.json_out}')
+    readme = ' and the Table 1 block of ' + args.readme if update_readme(args.readme, results) else ''
+    print(f'wrote {args.out} and {args.json_out}{readme}')
     return 0

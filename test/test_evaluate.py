@@ -67,8 +67,13 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
         assert len(rows) == 6 and set(rows[0]) == {'id', 'map', 'task', 'actions', 'final_pose'}
     assert evaluate.main(['--models', str(tmp_path / 'nothing'), '--json']) == 1
     md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
-    argv = ['--models', str(tmp_path), '--limit', '2', '--out', str(md), '--json-out', str(raw)]
+    readme = tmp_path / 'README.md'
+    readme.write_text(f'# x\n{report.README_START}\nold\n{report.README_END}\ntail\n')
+    argv = ['--models', str(tmp_path), '--limit', '2', '--out', str(md), '--json-out', str(raw),
+            '--readme', str(readme)]
     assert report.main(argv) == 0
+    assert 'old' not in readme.read_text() and '| Mei et al. 2016 (vdev, paper) | 69.98 | 26.07 |' in \
+        readme.read_text() and readme.read_text().endswith('tail\n')
     text = md.read_text()
     assert '69.98' in text and '| **this repository (vdev)** |' in text and 'Table 3' in text
     assert len(json.loads(raw.read_text())['runs']) == 16
