@@ -1,0 +1,141 @@
+"""law-nav record and score over real processes and DDS: score == evaluate, faults, --resume."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO, needs_corpus
+from planner_models import HELD_OUT, held_out_model
+
+from law_nav import bag, evaluate, score
+
+LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
+TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
+
+pytestmark = needs_corpus
+
+
+@pytest.fixture(scope='module')
+def models(tmp_path_factory):
+    """A --models folder whose held-out map folder is a model that never saw that map."""
+    folder = tmp_path_factory.mktemp('models')
+    (folder / HELD_OUT).symlink_to(held_out_model())
+    return folder
+
+
+def record(models, path, *options):
+    return subprocess.Popen(LAW_NAV + ['record', '--models', str(models), '--map', HELD_OUT,
+                                       '--bag', str(path), *options],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(proc, timeout=TIMEOUT):
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+def finished_files(path):
+    try:
+        return len(bag.read_metadata(path)['relative_file_paths'])
+    except bag.BagError:
+        return 0
+
+
+def wait_for_finished_file(proc, path):
+    """Wait until the recording has finished a storage file (it holds finished episodes)."""
+    deadline = time.monotonic() + TIMEOUT
+    while not finished_files(path):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, 'no storage file finished'
+        time.sleep(0.05)
+
+
+def child(pid, module):
+    """The pid of the child process of ``pid`` running ``python -m module``."""
+    kids = [int(k) for f in Path(f'/proc/{pid}/task').glob('*/children') for k in f.read_text().split()]
+    [found] = [k for k in kids if module in Path(f'/proc/{k}/cmdline').read_text().split('\0')]
+    return found
+
+
+def assert_scores_like_evaluate(models, path, task, limit, tmp_path):
+    done = subprocess.run(LAW_NAV + ['score', str(path), '--json', '--predictions',
+                                     str(tmp_path / 'bag.jsonl')],
+                          cwd=REPO, capture_output=True, text=True, timeout=TIMEOUT)
+    assert done.returncode == 0, done.stderr
+    ours = json.loads(done.stdout)
+    with open(tmp_path / 'evaluate.jsonl', 'w') as out:
+        theirs = evaluate.evaluate(models, task, maps=[HELD_OUT], limit=limit, predictions=out)
+    assert set(ours) == set(theirs)
+    assert {k: ours[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')} \
+        == {k: theirs[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')}
+    assert ours['n'] == limit
+
+    def lines(name):
+        return sorted((json.loads(line) for line in open(tmp_path / name)), key=lambda p: p['id'])
+    assert lines('bag.jsonl') == lines('evaluate.jsonl')   # the same actions and final poses
+
+
+def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate_scores(models, tmp_path):
+    path, options = tmp_path / 'single', ['--limit', '24', '--split', '3']
+    proc = record(models, path, *options)
+    wait_for_finished_file(proc, path)
+    proc.send_signal(signal.SIGINT)
+    status, _, err = finish(proc)
+    assert status == 130, err
+    assert 'stopped early (interrupted)' in err
+    report, _, unfinished = score.score(path)   # readable, with every finished episode
+    assert 3 <= report['n'] < 24 and len(unfinished) <= 1   # at most the one in flight
+
+    status, out, err = finish(record(models, path, *options, '--resume'))
+    assert status == 0, err
+    assert f'{report["n"]} example(s) were finished earlier' in out
+    assert f'recorded {24 - report["n"]} finished episode(s)' in out
+    assert_scores_like_evaluate(models, path, 'single', 24, tmp_path)
+    names = {t['topic_metadata']['name']: t['message_count']
+             for t in bag.read_metadata(path)['topics_with_message_count']}
+    assert names['/episode'] >= 24 and names['/outcome'] >= 24 and names['/action'] > 24
+    assert names['/observation'] > names['/action'] and names['/episode_end'] >= 24
+
+
+def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_path):
+    path, options = tmp_path / 'multi', ['--task', 'multi', '--limit', '5', '--storage', 'sqlite3',
+                                         '--split', '1']
+    proc = record(models, path, *options)
+    wait_for_finished_file(proc, path)
+    os.kill(child(proc.pid, 'law_nav.planner_node'), signal.SIGKILL)
+    status, _, err = finish(proc)
+    assert status == 1, err
+    assert 'the planner exited with status -9' in err and 'run the same command with --resume' in err
+    report, _, _ = score.score(path)
+    assert 1 <= report['n'] < 5 and report['task'] == 'multi'
+
+    status, _, err = finish(record(models, path, *options, '--resume'))
+    assert status == 0, err
+    assert bag.read_metadata(path)['storage_identifier'] == 'sqlite3'
+    assert_scores_like_evaluate(models, path, 'multi', 5, tmp_path)
+
+
+def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
+    path = tmp_path / 'sim'
+    proc = record(models, path, '--limit', '40', '--split', '2')
+    wait_for_finished_file(proc, path)
+    os.kill(child(proc.pid, 'law_nav_sim.sim_node'), signal.SIGKILL)
+    status, _, err = finish(proc)
+    assert status == 1, err
+    assert 'the sim exited with status -9' in err
+    report, _, _ = score.score(path)
+    assert 2 <= report['n'] < 40
+
+
+def test_resume_refuses_other_settings_and_record_refuses_an_existing_bag(models, tmp_path):
+    path = tmp_path / 'one'
+    status, _, err = finish(record(models, path, '--limit', '1'))
+    assert status == 0, err
+    status, _, err = finish(record(models, path, '--limit', '1'))
+    assert status == 1 and 'exists; pass --resume' in err
+    status, _, err = finish(record(models, path, '--limit', '1', '--decode', 'beam', '--resume'))
+    assert status == 1 and 'recorded with decode' in err
