@@ -9,6 +9,7 @@ as a ratio of times on the same sentences.
 import argparse
 import json
 import time
+from pathlib import Path
 
 import torch
 
@@ -97,10 +98,15 @@ def main(argv=None, prog='law-nav bench'):
     parser.add_argument('--batch', type=int, default=8)
     parser.add_argument('--skip-train', action='store_true')
     parser.add_argument('--threads', type=int, default=1)
+    parser.add_argument('--out', help='also write the JSON to this file')
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
-    result = {'threads': args.threads, 'decode': bench_decode(args.models, args.sentences)}
+    result = {'threads': args.threads, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
+              'decode': bench_decode(args.models, args.sentences)}
     if not args.skip_train:
         result['train'] = bench_train(args.epochs, args.members, args.batch)
-    print(json.dumps(result, indent=1))
+    text = json.dumps(result, indent=1)
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text + '\n')
     return 0
