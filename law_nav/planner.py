@@ -217,21 +217,28 @@ class Planner:
 
     # -- input -------------------------------------------------------------------------------
     def observe(self, observation):
-        """Take one /observation dict; older or repeated ones (and non-observations) are ignored.
-
-        A ``reset`` observation with a lower ``seq`` means the sim restarted: it is the new state.
-        """
+        """Take one /observation dict; older or repeated ones (and non-observations) are ignored."""
         if not isinstance(observation, dict) or not isinstance(observation.get('seq'), int):
             return
         with self._cv:
-            latest = self._latest
-            if latest is not None and observation['seq'] <= latest['seq'] and not \
-                    (observation.get('result') == 'reset' and observation['seq'] < latest['seq']):
+            if not self._is_news(observation):
                 return
             self._latest = observation
             if self._unanswered is not None and answers(observation, *self._unanswered):
                 self._unanswered = None
             self._cv.notify_all()
+
+    def _is_news(self, observation):
+        """A higher ``seq``, or a reset that is not the latest again: a restarted sim counts from 1.
+
+        The same sim never sends an observation twice, so a reset equal to the latest one while an
+        action waits for its answer comes from a new sim too.
+        """
+        latest = self._latest
+        if latest is None or observation['seq'] > latest['seq']:
+            return True
+        return observation.get('result') == 'reset' and \
+            (observation != latest or self._unanswered is not None)
 
     def instruct(self, data):
         """Take the data of one /instruction message: run, queue, preempt or reject it."""

@@ -176,6 +176,28 @@ def test_other_clients_actions_are_skipped_while_waiting_for_the_answer():
     loop.planner.close()
 
 
+class Restarting(InProcess):
+    """The sim dies with the planner's first action and a new one starts, as it was at first."""
+
+    restarted = False
+
+    def act(self, action):
+        if self.restarted:
+            return super().act(action)
+        self.restarted, self.sim = True, Episodes()
+        self.reset('demo', [0, 0, 90])   # the same seq 1 reset observation once more
+
+
+def test_a_sim_restarted_before_it_answered_the_first_action_ends_the_run():
+    loop = Restarting(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    out = loop.run('go forward')
+    assert out['status'] == 'preempted' and 'restarted' in out['reason'] and out['actions'] == []
+    out = loop.run('go forward')
+    assert (out['status'], out['actions'], out['final_pose']) == ('stopped', WALK, AT_WALL)
+    loop.planner.close()
+
+
 def test_no_sim_times_out_then_works_once_it_answers():
     loop = InProcess(load_policy(walker()), observation_timeout=0.2)
     out = loop.run('go forward')
