@@ -12,7 +12,13 @@ from std_msgs.msg import String
 def queueing():
     """One sim and one walker planner (queue policy, queue of 1) for this module's simple cases."""
     with sim_process() as sim, planner_process(walker(), 'queue_size:=1') as planner, client() as c:
+        assert c.instruct('go forward', TIMEOUT)['final_pose'] == AT_WALL   # where each case starts
         yield sim, planner, c
+
+
+def cdr_string(raw):
+    """A serialized std_msgs/String holding ``raw`` bytes as they are (not necessarily UTF-8)."""
+    return b'\x00\x01\x00\x00' + (len(raw) + 1).to_bytes(4, 'little') + raw + b'\x00'
 
 
 BAD = {
@@ -26,6 +32,8 @@ BAD = {
     'control characters': ('go\x07 \x1b[2Jforward\x7f\r\n\x08', 'stopped', "'2jforward'"),
     'JSON without text': ('{"id": "j", "text": 5}', 'rejected', 'needs "text"'),
     'JSON that is not an object': ('[1, 2]', 'stopped', "2 words unknown to the model: '1', '2'"),
+    'NUL (rclpy ends the string there)': ('go\x00 forward', 'stopped', 'stopped after 0 actions'),
+    'invalid UTF-8': (cdr_string(b'go \xff\xfe forward \xc3'), 'stopped', 'stopped after 0 actions'),
 }
 
 
@@ -33,15 +41,14 @@ BAD = {
 def test_bad_input_gets_one_outcome_and_the_node_goes_on(queueing, name):
     _, planner, c = queueing
     data, status, why = BAD[name]
-    c.reset_to([0, 0, 90])
     before = len(c.outcomes)
-    c.instruction_pub.publish(String(data=data))
+    c.instruction_pub.publish(data if isinstance(data, bytes) else String(data=data))
     c.spin_until(lambda: len(c.outcomes) > before, f'outcome for {name}', TIMEOUT)
     [out] = list(c.outcomes.values())[before:]
     assert out['status'] == status and why in out['reason'], out
     assert len(json.dumps(out)) < 2000
-    if status == 'stopped':
-        assert out['actions'] == WALK and out['final_pose'] == AT_WALL
+    if status == 'stopped':   # the walker, at the wall, stops at once
+        assert (out['actions'], out['poses']) == ([], [AT_WALL])
     follow_up = c.instruct('go forward', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
     assert (follow_up['status'], follow_up['actions']) == ('stopped', WALK)
     assert planner.proc.poll() is None
