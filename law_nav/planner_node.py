@@ -31,7 +31,7 @@ def default_model():
         installed = Path(get_package_share_directory('law_nav')) / 'models' / 'default'
         if installed.is_dir():
             return str(installed)
-    except PackageNotFoundError:
+    except (PackageNotFoundError, OSError):   # not installed, or AMENT_PREFIX_PATH unset
         pass
     return str(Path(__file__).resolve().parents[1] / 'models' / 'default')
 
