@@ -87,13 +87,13 @@ class PlannerClient(SimClient):
 
 
 @contextmanager
-def planner_client(name='law_nav_instruct', **kwargs):
-    """Yield a PlannerClient in its own rclpy context (not waiting for anything); shut it down after."""
+def planner_client(name='law_nav_instruct', cls=PlannerClient, **kwargs):
+    """Yield a ``cls`` client in its own rclpy context (not waiting for anything); shut it down after."""
     context = Context()
     rclpy.init(context=context)
     client = None
     try:
-        client = PlannerClient(name, context=context, **kwargs)
+        client = cls(name, context=context, **kwargs)
         yield client
     finally:
         if client is not None:   # the executor first, also when a wait failed

@@ -23,8 +23,9 @@ from std_msgs.msg import String
 from law_nav import corpus, evaluate, score, train
 from law_nav.bag import BagError, BagWriter
 from law_nav.demo import Child, isolate
-from law_nav.planner_client import planner_client
+from law_nav.planner_client import PlannerClient, planner_client
 from law_nav.recorder_node import Recorder
+from law_nav_sim.drive import TIMEOUT
 from law_nav_sim.episode import pose_dict
 from law_nav_sim.sim_node import LATCHED
 
@@ -65,28 +66,46 @@ class Tape:
         recorder.listen('/observation', lambda raw: setattr(self, 'observation', data(raw)))
 
 
+class GuardedClient(PlannerClient):
+    """A PlannerClient whose every wait fails at once (RuntimeError) when ``guard()`` raises."""
+
+    def __init__(self, name, **kwargs):
+        """Create the client's endpoints; ``guard`` is a no-op until set."""
+        super().__init__(name, **kwargs)
+        self.guard = lambda: None
+
+    def spin_until(self, done, what, timeout=TIMEOUT):
+        """Process callbacks until ``done()``, checking ``guard()`` first each time."""
+        def check():
+            self.guard()
+            return done()
+        super().spin_until(check, what, timeout)
+
+
 class Session:
     """The sim, one planner at a time, and this process's client node with its recorder."""
 
     def __init__(self, client, writer, models, planner_params):
-        """Start recording on ``client``; no process is started yet."""
+        """Start recording on ``client`` (a GuardedClient); no process is started yet."""
         self.client, self.models, self.planner_params = client, models, planner_params
         self.recorder = Recorder(client, writer)
         self.tape = Tape(self.recorder)
         self.episode_pub = client.create_publisher(String, 'episode', LATCHED)
         self.sim = self.planner = self.map = None
+        client.guard = self.check
 
     def children(self):
         """The running child processes."""
         return [c for c in (self.sim, self.planner) if c is not None]
 
+    def check(self):
+        """Raise RuntimeError, with its output, if a child process has exited."""
+        for child in self.children():
+            child.check()
+
     def wait(self, done, what, timeout=ANSWER):
         """Spin until ``done()``; raise RuntimeError at once if a child process has exited."""
-        def check():
-            for child in self.children():
-                child.check()
-            return done()
-        self.client.spin_until(check, what, timeout)
+        self.client.spin_until(done, what, timeout)
 
     def use_map(self, name, start):
         """Make the sim run world ``name`` and a planner on ``DIR/name`` follow instructions."""
@@ -167,7 +186,7 @@ def record(args):
     planner_params = [f'decode:={args.decode}', f'beam_width:={args.beam}']
     isolate()
     try:
-        with planner_client('law_nav_record') as client:
+        with planner_client('law_nav_record', GuardedClient) as client:
             session = Session(client, writer, args.models, planner_params)
             for i, (e, texts) in enumerate(todo):
                 session.use_map(e.map, e.start)
