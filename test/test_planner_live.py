@@ -128,3 +128,12 @@ def test_sim_restarted_mid_run():
         assert again['poses'][0] == {'x': 3, 'y': 2, 'heading': 270}
         assert (again['status'], again['actions']) == ('stopped', ['forward'] * 3)
         assert again['final_pose'] == {'x': 0, 'y': 2, 'heading': 270}
+
+
+def test_ctrl_c_mid_run_exits_cleanly():
+    with sim_process() as sim, planner_process(walker()) as planner, client() as c:
+        seq = warm_up(c)
+        with paused(sim):
+            first_action_of(c, 'go forward', 'A', min_seq=seq)   # the worker waits for the answer
+            assert planner.interrupt() == 0
+        assert 'Traceback' not in planner.output() and 'Exception' not in planner.output()
