@@ -79,6 +79,11 @@ class Child:
         self.log.close()
 
 
+def interrupt(signum, frame):
+    """Turn a signal into KeyboardInterrupt, so that the children are stopped on the way out."""
+    raise KeyboardInterrupt
+
+
 def isolate():
     """Keep DDS discovery on this host, and on a domain of its own unless one is set."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -132,6 +137,7 @@ def main(argv=None, prog='law-nav demo'):
           f'ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}; starting the sim and the planner',
           flush=True)
     params = [f'decode:={args.decode}'] + ([f'model:={args.model}'] if args.model else [])
+    signal.signal(signal.SIGTERM, interrupt)   # stop the children on SIGTERM too
     try:
         outcome = run(world, start, text, params)
     except (RuntimeError, TimeoutError) as e:

@@ -1,8 +1,10 @@
 """``law-nav demo`` end to end: it starts the sim and the planner, and leaves nothing behind."""
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -69,4 +71,17 @@ def test_demo_with_the_shipped_default_model(domain):
     assert done.returncode == 0, done.stderr
     outcome = json.loads(done.stdout.splitlines()[-1])
     assert outcome['status'] == 'stopped' and outcome['final_pose'] is not None
+    assert leftovers(domain) == []
+
+
+def test_demo_stops_its_children_when_terminated(domain):
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+    demo = subprocess.Popen(DEMO + ['--model', str(walker())], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env, cwd=REPO)
+    deadline = time.monotonic() + 120
+    while len(leftovers(domain)) < 3:   # the demo, the sim and the planner are up
+        assert time.monotonic() < deadline and demo.poll() is None
+        time.sleep(0.05)
+    demo.send_signal(signal.SIGTERM)
+    assert demo.wait(timeout=120) == 130
     assert leftovers(domain) == []
