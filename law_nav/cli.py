@@ -18,7 +18,8 @@ COMMANDS = {
 def usage():
     """Return the top-level help text."""
     lines = ['usage: law-nav <command> [options]', '', 'commands:']
-    lines += [f'  {name:<10} {about}' for name, (_, about) in COMMANDS.items()]
+    width = max(map(len, COMMANDS))
+    lines += [f'  {name:<{width}}  {about}' for name, (_, about) in COMMANDS.items()]
     return '\n'.join(lines + ['', "run 'law-nav <command> --help' for a command's options"])
 
 
