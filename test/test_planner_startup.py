@@ -1,0 +1,23 @@
+"""Bad planner parameters: a one-line reason on stderr and exit status 1, no traceback."""
+import subprocess
+
+import pytest
+from conftest import REPO
+from planner_graph import PLANNER
+from planner_models import walker
+
+
+@pytest.mark.parametrize('param, reason', [
+    ('decode:=sample', "decode must be one of greedy, beam, not 'sample'"),
+    ('busy_policy:=drop', "busy_policy must be one of queue, preempt, reject, not 'drop'"),
+    ('queue_size:=-1', 'queue_size must be at least 0, not -1'),
+    ('world:=nowhere', "unknown world 'nowhere'"),
+    ('observation_timeout:=3', "expecting type 'DOUBLE'"),
+    ('model:=/nonexistent', 'no member-*.pt model files in /nonexistent; set the model parameter'),
+])
+def test_bad_parameters_exit_with_the_reason(param, reason):
+    done = subprocess.run(PLANNER + ['--ros-args', '-p', f'model:={walker()}', '-p', param],
+                          capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert done.returncode == 1
+    assert done.stderr.startswith('planner: ') and reason in done.stderr
+    assert len(done.stderr.splitlines()) == 1
