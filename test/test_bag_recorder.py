@@ -1,0 +1,85 @@
+"""The recorder node records a live graph (sim, planner, a client here) over real DDS."""
+import json
+import signal
+import sys
+import time
+
+from live import sim_process
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from planner_graph import AT_WALL, TIMEOUT, WALK, client, planner_process, warm_up
+from planner_models import walker
+
+from law_nav import bag
+
+RECORDER = [sys.executable, '-m', 'law_nav.recorder_node']
+PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
+
+
+def recorded(path, topic):
+    """The recorded messages of ``topic`` so far (the finished storage files)."""
+    try:
+        return [m for _, _, m in bag.messages(path, (topic,))]
+    except bag.BagError:
+        return []
+
+
+def probe(c, recorder, path):
+    """Instruct until one instruction is recorded whole, so every endpoint has matched the recorder
+    (discovery matches each pair of endpoints on its own time); return the probe's instruction id."""
+    c.spin_until(lambda: all(c.count_subscribers(t) > n for t, n in (('/outcome', 1), ('/action', 2),
+                                                                     ('/observation', 2))),
+                 'the recorder in the graph', TIMEOUT)
+    deadline = time.monotonic() + TIMEOUT
+    while True:
+        seq = c.reset_to([0, 0, 90])
+        ident = c.instruct('go forward', TIMEOUT, min_seq=seq)['id']   # walks 3 halls
+        given_up = time.monotonic() + PROBE
+        while ident not in [json.loads(m.data)['id'] for m in recorded(path, '/outcome')]:
+            assert time.monotonic() < deadline and recorder.proc.poll() is None, recorder.output()
+            if time.monotonic() > given_up:   # its outcome went by before the match: probe again
+                break
+            time.sleep(0.05)
+        found = list(bag.messages(path))
+        seqs = {json.loads(m.data)['seq'] for t, _, m in found if t == '/observation'}
+        start = [i for i, (t, _, m) in enumerate(found) if t == '/instruction' and ident in m.data]
+        if start and seqs >= set(range(seq, seq + 4)) and \
+                [m.data for t, _, m in found[start[0]:] if t == '/action'][:3] == WALK:
+            return ident
+
+
+def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tmp_path):
+    path = tmp_path / 'live'
+    with sim_process(), planner_process(walker()), client() as c:
+        warm_up(c)
+        with sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as recorder:
+            last_probe = probe(c, recorder, path)
+            outcomes = [c.instruct('walk forward to the wall', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
+                        for _ in range(2)]
+            hashes = {t: str(c.get_publishers_info_by_topic(t)[0].topic_type_hash)
+                      for t in ('/observation', '/pose', '/action', '/outcome')}
+            assert recorder.interrupt(signal.SIGTERM) == 0, recorder.output()
+    assert [o['actions'] for o in outcomes] == [WALK, WALK] and outcomes[-1]['final_pose'] == AT_WALL
+
+    found = list(bag.messages(path))
+    seqs = [json.loads(m.data)['seq'] for t, _, m in found if t == '/observation']
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))   # from the first one on, none dropped
+    assert [json.loads(m.data) for m in recorded(path, '/outcome')][-2:] == outcomes
+    instructions = [json.loads(m.data)['id'] for m in recorded(path, '/instruction')]
+    assert instructions[-3:] == [last_probe] + [o['id'] for o in outcomes]
+    probe_at = next(i for i, (t, _, m) in enumerate(found)
+                    if t == '/instruction' and json.loads(m.data)['id'] == last_probe)
+    assert [m.data for t, _, m in found[probe_at:] if t == '/action'] == (WALK + ['stop']) * 3
+    poses = [(m.x, m.y) for t, _, m in found if t == '/pose']
+    assert poses[-1] == (AT_WALL['x'], AT_WALL['y'])
+
+    info = bag.read_metadata(path)
+    assert info['storage_identifier'] == 'mcap' and len(info['relative_file_paths']) >= 4   # per outcome
+    meta = {t['topic_metadata']['name']: t['topic_metadata'] for t in info['topics_with_message_count']}
+    assert {t: meta[t]['type_description_hash'] for t in hashes} == hashes   # as rclpy reports them live
+    decoded = 0
+    for name in info['relative_file_paths']:
+        with open(path / name, 'rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            decoded += sum(1 for _ in reader.iter_decoded_messages())
+    assert decoded == info['message_count'] == len(found)
