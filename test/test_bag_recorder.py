@@ -16,10 +16,10 @@ RECORDER = [sys.executable, '-m', 'law_nav.recorder_node']
 PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
 
 
-def recorded(path, topic):
-    """The recorded messages of ``topic`` so far (the finished storage files)."""
+def recorded(path, topic=None):
+    """The recorded (topic, message) pairs so far (the finished storage files), or of one topic."""
     try:
-        return [m for _, _, m in bag.messages(path, (topic,))]
+        return [(t, m) for t, _, m in bag.messages(path, None if topic is None else (topic,))]
     except bag.BagError:
         return []
 
@@ -35,16 +35,16 @@ def probe(c, recorder, path):
         seq = c.reset_to([0, 0, 90])
         ident = c.instruct('go forward', TIMEOUT, min_seq=seq)['id']   # walks 3 halls
         given_up = time.monotonic() + PROBE
-        while ident not in [json.loads(m.data)['id'] for m in recorded(path, '/outcome')]:
+        while ident not in [json.loads(m.data)['id'] for _, m in recorded(path, '/outcome')]:
             assert time.monotonic() < deadline and recorder.proc.poll() is None, recorder.output()
             if time.monotonic() > given_up:   # its outcome went by before the match: probe again
                 break
             time.sleep(0.05)
-        found = list(bag.messages(path))
-        seqs = {json.loads(m.data)['seq'] for t, _, m in found if t == '/observation'}
-        start = [i for i, (t, _, m) in enumerate(found) if t == '/instruction' and ident in m.data]
+        found = recorded(path)
+        seqs = {json.loads(m.data)['seq'] for t, m in found if t == '/observation'}
+        start = [i for i, (t, m) in enumerate(found) if t == '/instruction' and ident in m.data]
         if start and seqs >= set(range(seq, seq + 4)) and \
-                [m.data for t, _, m in found[start[0]:] if t == '/action'][:3] == WALK:
+                [m.data for t, m in found[start[0]:] if t == '/action'][:3] == WALK:
             return ident
 
 
@@ -61,16 +61,15 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
             assert recorder.interrupt(signal.SIGTERM) == 0, recorder.output()
     assert [o['actions'] for o in outcomes] == [WALK, WALK] and outcomes[-1]['final_pose'] == AT_WALL
 
-    found = list(bag.messages(path))
-    seqs = [json.loads(m.data)['seq'] for t, _, m in found if t == '/observation']
+    found = recorded(path)
+    seqs = [json.loads(m.data)['seq'] for t, m in found if t == '/observation']
     assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))   # from the first one on, none dropped
-    assert [json.loads(m.data) for m in recorded(path, '/outcome')][-2:] == outcomes
-    instructions = [json.loads(m.data)['id'] for m in recorded(path, '/instruction')]
+    assert [json.loads(m.data) for t, m in found if t == '/outcome'][-2:] == outcomes
+    instructions = [json.loads(m.data)['id'] for t, m in found if t == '/instruction']
     assert instructions[-3:] == [last_probe] + [o['id'] for o in outcomes]
-    probe_at = next(i for i, (t, _, m) in enumerate(found)
-                    if t == '/instruction' and json.loads(m.data)['id'] == last_probe)
-    assert [m.data for t, _, m in found[probe_at:] if t == '/action'] == (WALK + ['stop']) * 3
-    poses = [(m.x, m.y) for t, _, m in found if t == '/pose']
+    probe_at = next(i for i, (t, m) in enumerate(found) if t == '/instruction' and last_probe in m.data)
+    assert [m.data for t, m in found[probe_at:] if t == '/action'] == (WALK + ['stop']) * 3
+    poses = [(m.x, m.y) for t, m in found if t == '/pose']
     assert poses[-1] == (AT_WALL['x'], AT_WALL['y'])
 
     info = bag.read_metadata(path)
