@@ -8,6 +8,7 @@ import sys
 from dataclasses import fields
 from pathlib import Path
 
+import torch
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
@@ -16,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav.checkpoint import ModelError, load_policy
-from law_nav.planner import Planner, Settings
+from law_nav.planner import Planner, Settings, count
 from law_nav_sim.node_main import run_node
 from law_nav_sim.sim_node import ACTION_QOS, LATCHED
 
@@ -44,8 +45,13 @@ class PlannerNode(Node):
         super().__init__('planner', **kwargs)
         model = self._declare('model', default_model(),
                               'folder of member-*.pt files (an ensemble) to decode with')
+        threads = self._declare('threads', 1, 'torch CPU threads; one decision at a time runs '
+                                              'fastest on one, above all on a busy machine')
         settings = Settings(**{name: self._declare(name, default, about)
                                for name, (default, about) in Settings.descriptions().items()})
+        if threads < 1:
+            raise ValueError(f'threads must be at least 1, not {threads}')
+        torch.set_num_threads(threads)
         try:
             policy = load_policy(model)
         except ModelError as e:
@@ -59,7 +65,8 @@ class PlannerNode(Node):
         self.create_subscription(String, 'observation', self._on_observation, LATCHED)
         self.create_subscription(String, 'instruction', self._on_instruction, RELIABLE)
         shown = ', '.join(f'{f.name} {getattr(settings, f.name)!r}' for f in fields(settings))
-        self.get_logger().info(f'ready: model {model} ({policy.model.members} members); {shown}')
+        self.get_logger().info(f'ready: model {model} ({policy.model.members} members), '
+                               f'{count(threads, "torch thread")}; {shown}')
 
     def _declare(self, name, default, about):
         descriptor = ParameterDescriptor(description=about, read_only=True)

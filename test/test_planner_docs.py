@@ -39,7 +39,7 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
     for name in endpoints:
         assert (DOCS / f'{name[1:]}.md').is_file()
     standard = {'use_sim_time', 'start_type_description_service'}   # every node has these
-    assert set(names.result().result.names) - standard == {'model', *Settings.descriptions()}
+    assert set(names.result().result.names) - standard == {'model', 'threads', *Settings.descriptions()}
     for name, (default, _) in Settings.descriptions().items():
         assert rows[name][1] == shown(default), name
 

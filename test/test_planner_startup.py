@@ -11,6 +11,7 @@ from planner_models import walker
     ('decode:=sample', "decode must be one of greedy, beam, not 'sample'"),
     ('busy_policy:=drop', "busy_policy must be one of queue, preempt, reject, not 'drop'"),
     ('queue_size:=-1', 'queue_size must be at least 0, not -1'),
+    ('threads:=0', 'threads must be at least 1, not 0'),
     ('world:=nowhere', "unknown world 'nowhere'"),
     ('observation_timeout:=3', "expecting type 'DOUBLE'"),
     ('model:=/nonexistent', 'no member-*.pt model files in /nonexistent; set the model parameter'),
