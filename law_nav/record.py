@@ -13,10 +13,12 @@ instruction that times out, the open storage file is finished and the run says w
 """
 import argparse
 import json
+import signal
 import sys
 import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
-from rclpy.executors import ExternalShutdownException
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
@@ -82,12 +84,20 @@ class GuardedClient(PlannerClient):
         super().spin_until(check, what, timeout)
 
 
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived: the run ends at the next step."""
+
+
 class Session:
     """The sim, one planner at a time, and this process's client node with its recorder."""
 
-    def __init__(self, client, writer, models, planner_params):
-        """Start recording on ``client`` (a GuardedClient); no process is started yet."""
+    def __init__(self, client, writer, models, signals, planner_params):
+        """Start recording on ``client`` (a GuardedClient); no process is started yet.
+
+        ``signals`` is the list ``deferred_signals`` appends to.
+        """
         self.client, self.models, self.planner_params = client, models, planner_params
+        self.signals = signals
         self.recorder = Recorder(client, writer)
         self.tape = Tape(self.recorder)
         self.episode_pub = client.create_publisher(String, 'episode', LATCHED)
@@ -99,7 +109,9 @@ class Session:
         return [c for c in (self.sim, self.planner) if c is not None]
 
     def check(self):
-        """Raise RuntimeError, with its output, if a child process has exited."""
+        """Raise Interrupted after a signal, RuntimeError (with its output) if a child has exited."""
+        if self.signals:
+            raise Interrupted(f'interrupted by {signal.Signals(self.signals[0]).name}')
         for child in self.children():
             child.check()
 
@@ -170,8 +182,47 @@ def resumable(path, config):
     return set(score.finished(found))
 
 
+@contextmanager
+def deferred_signals():
+    """Make SIGINT and SIGTERM only note their arrival; yield the list of signals received.
+
+    ``Session.check`` acts on it between steps, so a signal never lands inside a bag write.
+    """
+    received = []
+    old = {s: signal.signal(s, lambda number, _: received.append(number))
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+
+
+@dataclass
+class Tally:
+    """How far a run got: episodes finished, and a line for each example that failed."""
+
+    finished: int = 0
+    failed: list = field(default_factory=list)
+
+
+def follow_all(session, todo, config, split, tally):
+    """Record every example of ``todo``, counting in ``tally``."""
+    run = uuid.uuid4().hex[:8]
+    for i, (e, texts) in enumerate(todo):
+        session.use_map(e.map, e.start)
+        outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)))
+        if outcome['status'] in score.FINISHED:
+            tally.finished += 1
+        else:
+            tally.failed.append(f'failed: {e.id}: {outcome["status"]}: {outcome["reason"]}')
+        if split and (i + 1) % split == 0:
+            session.recorder.writer.split()
+        progress(i + 1, len(todo), e, outcome)
+
+
 def record(args):
-    """Record the run; return (status, lines to report)."""
+    """Record the run; return (exit status, lines to report)."""
     writer = BagWriter(args.bag, args.storage)
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
               'beam': args.beam if args.decode == 'beam' else 1}
@@ -181,44 +232,28 @@ def record(args):
     todo = [(e, t) for e, t in test_set(args.task, args.map or train.MAPS, args.limit) if e.id not in earlier]
     lines = [f'{len(earlier)} example(s) were finished earlier'] if earlier else []
     lines += [f'ignoring unfinished storage files of a killed recording: {p}' for p in writer.abandoned()]
-    run = uuid.uuid4().hex[:8]
-    failed, recorded, status, cause, session = [], 0, 0, '', None
-    planner_params = [f'decode:={args.decode}', f'beam_width:={args.beam}']
+    status, tally, session = 0, Tally(), None
     isolate()
-    try:
-        with planner_client('law_nav_record', GuardedClient) as client:
-            session = Session(client, writer, args.models, planner_params)
-            for i, (e, texts) in enumerate(todo):
-                session.use_map(e.map, e.start)
-                outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)))
-                if outcome['status'] in score.FINISHED:
-                    recorded += 1
-                else:
-                    failed.append(f'{e.id}: {outcome["status"]}: {outcome["reason"]}')
-                if args.split and (i + 1) % args.split == 0:
-                    writer.split()
-                progress(i + 1, len(todo), e, outcome)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        status, cause = 130, 'interrupted'
-    except (RuntimeError, TimeoutError, ValueError) as e:
-        status, cause = 1, str(e)
-    finally:
-        if session is not None:
-            session.close()
-        writer.close()
-    lines.append(f'recorded {recorded} finished episode(s) into {args.bag}')
-    if status:
-        lines.append(f'stopped early ({cause}); the episode in flight was not finished')
-    lines += [f'failed: {f}' for f in failed]
-    left = len(todo) - recorded
-    if left:
+    with deferred_signals() as received, planner_client('law_nav_record', GuardedClient) as client:
+        try:
+            session = Session(client, writer, args.models, received,
+                              [f'decode:={args.decode}', f'beam_width:={args.beam}'])
+            follow_all(session, todo, config, args.split, tally)
+        except (Interrupted, RuntimeError, TimeoutError, ValueError) as e:
+            status = 128 + received[0] if isinstance(e, Interrupted) else 1
+            tally.failed.insert(0, f'stopped early ({e}); the episode in flight was not finished')
+        finally:
+            if session is not None:
+                session.close()
+            writer.close()
+    lines += [f'recorded {tally.finished} finished episode(s) into {args.bag}'] + tally.failed
+    if left := len(todo) - tally.finished:
         lines.append(f'{left} example(s) not finished: run the same command with --resume to finish them')
-        status = status or 1
-    return status, lines
+    return status or (1 if left else 0), lines
 
 
 def main(argv=None, prog='law-nav record'):
-    """Record the run and report; exit 0 when every example is finished, 130 on Ctrl-C, else 1."""
+    """Record and report; exit 0 if every example finished, 130 on Ctrl-C, 143 on SIGTERM, else 1."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--models', required=True, help='folder of per-map model folders')

@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 from conftest import REPO, needs_corpus
 from planner_models import HELD_OUT, held_out_model
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
 
 from law_nav import bag, evaluate, score
 
@@ -86,7 +88,7 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
     proc.send_signal(signal.SIGINT)
     status, _, err = finish(proc)
     assert status == 130, err
-    assert 'stopped early (interrupted)' in err
+    assert 'stopped early (interrupted by SIGINT)' in err
     report, _, unfinished = score.score(path)   # readable, with every finished episode
     assert 3 <= report['n'] < 24 and len(unfinished) <= 1   # at most the one in flight
 
@@ -131,11 +133,29 @@ def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
     assert 2 <= report['n'] < 40
 
 
+def test_sigterm_finishes_the_open_file_and_stops_the_children(models, tmp_path):
+    path = tmp_path / 'term'
+    proc = record(models, path, '--limit', '40', '--split', '2')
+    wait_for_finished_file(proc, path)
+    kids = [child(proc.pid, m) for m in ('law_nav_sim.sim_node', 'law_nav.planner_node')]
+    proc.send_signal(signal.SIGTERM)
+    status, _, err = finish(proc)
+    assert status == 143, err
+    assert 'stopped early (interrupted by SIGTERM)' in err
+    assert not any(Path(f'/proc/{k}').exists() for k in kids)
+    assert not (path / bag.PARTIAL).exists()   # the open file was finished too
+    report, _, unfinished = score.score(path)
+    assert 2 <= report['n'] < 40 and len(unfinished) <= 1
+
+
 def test_resume_refuses_other_settings_and_record_refuses_an_existing_bag(models, tmp_path):
     path = tmp_path / 'one'
-    status, _, err = finish(record(models, path, '--limit', '1'))
-    assert status == 0, err
+    writer = bag.BagWriter(path)
+    episode = {'task': 'single', 'models': str(models), 'decode': 'greedy', 'beam': 1, 'id': '3-1',
+               'instruction_id': '3-1@test'}
+    writer.write('/episode', 1, serialize_message(String(data=json.dumps(episode))))
+    writer.close()
     status, _, err = finish(record(models, path, '--limit', '1'))
     assert status == 1 and 'exists; pass --resume' in err
     status, _, err = finish(record(models, path, '--limit', '1', '--decode', 'beam', '--resume'))
-    assert status == 1 and 'recorded with decode' in err
+    assert status == 1 and "recorded with decode ['greedy'], not beam" in err
