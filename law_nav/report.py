@@ -46,19 +46,26 @@ def run(job):
     models, protocol, task, decode, members, limit = job
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / protocol, task, decode, 10, MAPS, limit, members)
-    return {**r, 'protocol': protocol, 'command': command(*job)}
+    return {**r, 'protocol': protocol, 'command': command(*job),
+            'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 
-def measure(models, limit=None, jobs=1, progress=print):
-    """Run every evaluation the report shows (``jobs`` processes); return a JSON-ready dict."""
-    todo = [(str(models), p, t, d, m, limit) for p in PROTOCOLS for t in TASKS for d, m in SETTINGS]
+def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None, progress=print):
+    """Run the report's evaluations of ``protocols`` (``jobs`` processes); return a JSON-ready dict.
+
+    Runs of the other protocols are taken from ``previous`` (an earlier report's JSON).
+    """
+    todo = [(str(models), p, t, d, m, limit) for p in protocols for t in TASKS for d, m in SETTINGS]
+    runs = [r for r in (previous or {}).get('runs', []) if r['protocol'] not in protocols]
+    alone = {p: a for p, a in (previous or {}).get('member_accuracy', {}).items() if p not in protocols}
     with ProcessPoolExecutor(jobs) as pool:
-        runs = []
         for r in pool.map(run, todo):
             progress(f'{r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}: '
                      f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
             runs.append(r)
-    alone = {p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in PROTOCOLS}
+    alone.update({p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in protocols})
+    runs.sort(key=lambda r: PROTOCOLS.index(r['protocol']))
+    alone = {p: alone[p] for p in PROTOCOLS if p in alone}
     folds = {}
     for protocol in PROTOCOLS + ('default',):
         for name in (MAPS if protocol != 'default' else ('',)):
@@ -85,6 +92,11 @@ def find(results, protocol, task, decode, members):
                 == (protocol, task, decode, members))
 
 
+def measured(results):
+    """The protocols that have runs, in order."""
+    return [p for p in PROTOCOLS if any(r['protocol'] == p for r in results['runs'])]
+
+
 def table1(results):
     """Table 1 rows: the other systems, the paper's model, ours (markdown lines)."""
     out = ['| method | single-sentence | multi-sentence |', '|---|---|---|']
@@ -92,7 +104,7 @@ def table1(results):
     for protocol in PROTOCOLS:
         s, m = PAPER[(protocol, 'beam')]
         out.append(f'| Mei et al. 2016 ({protocol}, paper) | {s:.2f} | {m:.2f} |')
-    for protocol in PROTOCOLS:
+    for protocol in measured(results):
         s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in TASKS)
         out.append(f'| **this repository ({protocol})** | **{pct(s)}** | **{pct(m)}** |')
     return out
@@ -122,7 +134,7 @@ def render(results, models='models'):
     out += ['', '## 2. Greedy vs beam, one model vs the ensemble', '',
             '| protocol | models | decoding | single | multi | paper single | paper multi |',
             '|---|---|---|---|---|---|---|']
-    for protocol in PROTOCOLS:
+    for protocol in measured(results):
         for decode, members in SETTINGS:
             s, m = (find(results, protocol, t, decode, members)['accuracy'] for t in TASKS)
             paper = PAPER[(protocol, decode)] if members is None else ('', '')
@@ -135,14 +147,15 @@ def render(results, models='models'):
     out += ['## 3. Table 3: fraction within d halls of the goal (vDev, beam 10, ensemble)', '',
             '| task | | d = 0 | d = 1 | d = 2 | d = 3 |', '|---|---|---|---|---|---|']
     for task in TASKS:
-        within = find(results, 'vdev', task, 'beam', None)['within']
-        out.append(f'| {task} | ours | ' + ' | '.join(pct(within[str(d)]) for d in range(4)) + ' |')
+        if 'vdev' in measured(results):
+            within = find(results, 'vdev', task, 'beam', None)['within']
+            out.append(f'| {task} | ours | ' + ' | '.join(pct(within[str(d)]) for d in range(4)) + ' |')
         out.append(f'| {task} | paper | ' + ' | '.join(f'{v:.2f}' for v in PAPER_WITHIN[task]) + ' |')
     out += ['', 'd counts halls between the final and the gold node, ignoring the heading (so d = 0 for '
             'single sentences is at least the strict accuracy).', '',
             '## 4. Per test map (beam 10, ensemble)', '',
             '| protocol | task | ' + ' | '.join(MAPS) + ' | all |', '|---|---|' + '---|' * (len(MAPS) + 1)]
-    for protocol in PROTOCOLS:
+    for protocol in measured(results):
         for task in TASKS:
             r = find(results, protocol, task, 'beam', None)
             out.append(f'| {protocol} | {task} | ' + ' | '.join(
@@ -205,10 +218,14 @@ def main(argv=None, prog='law-nav report'):
     parser.add_argument('--limit', type=int, help='smoke run: only the first N examples per map')
     parser.add_argument('--readme', default='README.md', help="file whose Table 1 block is updated")
     parser.add_argument('--jobs', type=int, default=2, help='evaluations run in parallel processes')
+    parser.add_argument('--protocol', choices=PROTOCOLS, action='append',
+                        help='measure only this protocol (repeatable); the others come from --json-out')
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
+    previous = json.loads(Path(args.json_out).read_text()) if args.protocol and \
+        Path(args.json_out).exists() else None
     try:
-        results = measure(args.models, args.limit, args.jobs)
+        results = measure(args.models, args.limit, args.jobs, tuple(args.protocol or PROTOCOLS), previous)
     except ModelError as e:
         parser.exit(1, f'{prog}: {e}\n')
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
