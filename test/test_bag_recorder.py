@@ -24,6 +24,17 @@ def recorded(path, topic=None):
         return []
 
 
+def wait_recorded(path, ident, recorder, until):
+    """Wait until the outcome of ``ident`` is in a finished storage file (split_outcomes:=1), or until
+    ``until`` (monotonic seconds); return whether it is."""
+    while ident not in [json.loads(m.data)['id'] for _, m in recorded(path, '/outcome')]:
+        assert recorder.proc.poll() is None, recorder.output()
+        if time.monotonic() > until:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def probe(c, recorder, path):
     """Instruct until one instruction is recorded whole, so every endpoint has matched the recorder
     (discovery matches each pair of endpoints on its own time); return the probe's instruction id."""
@@ -34,18 +45,14 @@ def probe(c, recorder, path):
     while True:
         seq = c.reset_to([0, 0, 90])
         ident = c.instruct('go forward', TIMEOUT, min_seq=seq)['id']   # walks 3 halls
-        given_up = time.monotonic() + PROBE
-        while ident not in [json.loads(m.data)['id'] for _, m in recorded(path, '/outcome')]:
-            assert time.monotonic() < deadline and recorder.proc.poll() is None, recorder.output()
-            if time.monotonic() > given_up:   # its outcome went by before the match: probe again
-                break
-            time.sleep(0.05)
+        wait_recorded(path, ident, recorder, min(deadline, time.monotonic() + PROBE))
         found = recorded(path)
         seqs = {json.loads(m.data)['seq'] for t, m in found if t == '/observation'}
         start = [i for i, (t, m) in enumerate(found) if t == '/instruction' and ident in m.data]
         if start and seqs >= set(range(seq, seq + 4)) and \
                 [m.data for t, m in found[start[0]:] if t == '/action'][:3] == WALK:
             return ident
+        assert time.monotonic() < deadline, 'no probe was recorded whole'
 
 
 def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tmp_path):
@@ -56,6 +63,7 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
             last_probe = probe(c, recorder, path)
             outcomes = [c.instruct('walk forward to the wall', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
                         for _ in range(2)]
+            assert wait_recorded(path, outcomes[-1]['id'], recorder, time.monotonic() + TIMEOUT)
             hashes = {t: str(c.get_publishers_info_by_topic(t)[0].topic_type_hash)
                       for t in ('/observation', '/pose', '/action', '/outcome')}
             assert recorder.interrupt(signal.SIGTERM) == 0, recorder.output()
