@@ -14,7 +14,7 @@ from pathlib import Path
 import torch
 
 from law_nav import beam_search, corpus, evaluate, greedy, train
-from law_nav.checkpoint import load_policy
+from law_nav.checkpoint import load_member, load_policy
 from law_nav.model import LAW
 from law_nav.policy import Policy
 
@@ -60,6 +60,18 @@ def bench_train(epochs, members, batch, folds=train.MAPS):
     return out
 
 
+def shipped_training(models):
+    """Wall-clock training time and size of each shipped fold, from its member files' metadata."""
+    out = {}
+    for name in train.MAPS:
+        files = sorted((Path(models) / name).glob('member-*.pt'))
+        if files:
+            meta = load_member(files[0])[3]
+            out[name] = {'members': len(files), 'epochs': meta['options']['epochs'],
+                         'minutes': meta['train_seconds'] / 60}
+    return out
+
+
 def decode_rate(policy, examples, decode):
     """Sentences per second for ``decode`` over ``examples``."""
     t0 = time.time()
@@ -102,6 +114,7 @@ def main(argv=None, prog='law-nav bench'):
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     result = {'threads': args.threads, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
+              'shipped_training': shipped_training(args.models),
               'decode': bench_decode(args.models, args.sentences)}
     if not args.skip_train:
         result['train'] = bench_train(args.epochs, args.members, args.batch)
