@@ -52,17 +52,23 @@ def episode_message(example, texts, config, ident, index, total):
             'index': index, 'total': total}
 
 
+def text(raw):
+    """The data of a serialized std_msgs/String."""
+    return deserialize_message(raw, String).data
+
+
 def data(raw):
     """The JSON payload of a serialized std_msgs/String."""
-    return json.loads(deserialize_message(raw, String).data)
+    return json.loads(text(raw))
 
 
 class Tape:
     """What the recorder has written so far, as far as the run needs to know it."""
 
     def __init__(self, recorder):
-        """Follow the recorded ``/episode``, ``/observation`` and ``/outcome`` messages."""
-        self.episodes, self.outcomes, self.observation = set(), {}, {}
+        """Follow the recorded ``/episode``, ``/observation``, ``/action`` and ``/outcome`` messages."""
+        self.episodes, self.outcomes, self.observation, self.stops = set(), {}, {}, 0
+        recorder.listen('/action', lambda raw: setattr(self, 'stops', self.stops + (text(raw) == 'stop')))
         recorder.listen('/episode', lambda raw: self.episodes.add(data(raw)['instruction_id']))
         recorder.listen('/outcome', lambda raw: self.outcomes.setdefault((o := data(raw))['id'], o))
         recorder.listen('/observation', lambda raw: setattr(self, 'observation', data(raw)))
@@ -148,13 +154,14 @@ class Session:
         self.wait(lambda: ident in self.tape.episodes, f'/episode {ident} recorded')
         seq = self.client.reset_to([episode['start'][k] for k in ('x', 'y', 'heading')], ANSWER)
         self.wait(lambda: self.tape.observation.get('seq', 0) >= seq, f'reset observation {seq} recorded')
-        number = self.tape.observation['episode']
+        number, stops = self.tape.observation['episode'], self.tape.stops
         self.client.send(episode['sentences'], ident, min_seq=seq)
         self.wait(lambda: ident in self.tape.outcomes, f'outcome of {ident}')
         outcome = self.tape.outcomes[ident]
-        if outcome['status'] == 'stopped':   # the sim's end of the episode goes with it in the bag
-            self.wait(lambda: (self.tape.observation['episode'], self.tape.observation['result'])
-                      == (number, 'stopped'), f'sim episode {number} stopped')
+        if outcome['status'] == 'stopped':   # the stop and the sim's end go with the episode in the bag
+            last = self.tape
+            self.wait(lambda: last.stops > stops and (last.observation['episode'],
+                      last.observation['result']) == (number, 'stopped'), f'sim episode {number} stopped')
         return outcome
 
     def close(self):

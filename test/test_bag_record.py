@@ -81,6 +81,23 @@ def assert_scores_like_evaluate(models, path, task, limit, tmp_path):
     assert lines('bag.jsonl') == lines('evaluate.jsonl')   # the same actions and final poses
 
 
+def assert_one_block_per_episode(path):
+    """Everything from one /episode message to the next belongs to that example (msg_docs/bag.md)."""
+    blocks = []
+    for topic, _, msg in bag.messages(path):
+        if topic == '/episode':
+            blocks.append({'episode': json.loads(msg.data)})
+        elif blocks and topic != '/pose':
+            blocks[-1].setdefault(topic, []).append(msg.data if topic == '/action' else json.loads(msg.data))
+    stopped = [b for b in blocks if [o['status'] for o in b.get('/outcome', [])] == ['stopped']]
+    assert stopped
+    for b in stopped:
+        assert b['/instruction'][0]['id'] == b['/outcome'][0]['id'] == b['episode']['instruction_id']
+        assert b['/instruction'][0]['sentences'] == b['episode']['sentences']
+        assert b['/observation'][0]['result'] == 'reset' and b['/observation'][-1]['result'] == 'stopped'
+        assert b['/action'] == b['/outcome'][0]['actions'] + ['stop'] and len(b['/episode_end']) == 1
+
+
 def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate_scores(models, tmp_path):
     path, options = tmp_path / 'single', ['--limit', '24', '--split', '3']
     proc = record(models, path, *options)
@@ -97,6 +114,7 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
     assert f'{report["n"]} example(s) were finished earlier' in out
     assert f'recorded {24 - report["n"]} finished episode(s)' in out
     assert_scores_like_evaluate(models, path, 'single', 24, tmp_path)
+    assert_one_block_per_episode(path)
     names = {t['topic_metadata']['name']: t['message_count']
              for t in bag.read_metadata(path)['topics_with_message_count']}
     assert names['/episode'] >= 24 and names['/outcome'] >= 24 and names['/action'] > 24
