@@ -23,15 +23,17 @@ pytestmark = needs_corpus
 
 @pytest.fixture(scope='module')
 def models(tmp_path_factory):
-    """A --models folder whose held-out map folder is a model that never saw that map."""
+    """A --models folder whose held-out map folder is a model that never saw that map; ``grid`` uses
+    the same model (it saw grid: good enough to test switching maps)."""
     folder = tmp_path_factory.mktemp('models')
-    (folder / HELD_OUT).symlink_to(held_out_model())
+    for name in (HELD_OUT, 'grid'):
+        (folder / name).symlink_to(held_out_model())
     return folder
 
 
-def record(models, path, *options):
-    return subprocess.Popen(LAW_NAV + ['record', '--models', str(models), '--map', HELD_OUT,
-                                       '--bag', str(path), *options],
+def record(models, path, *options, maps=(HELD_OUT,)):
+    return subprocess.Popen(LAW_NAV + ['record', '--models', str(models), '--bag', str(path), *options]
+                            + [a for m in maps for a in ('--map', m)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -63,18 +65,18 @@ def child(pid, module):
     return found
 
 
-def assert_scores_like_evaluate(models, path, task, limit, tmp_path):
+def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_OUT,)):
     done = subprocess.run(LAW_NAV + ['score', str(path), '--json', '--predictions',
                                      str(tmp_path / 'bag.jsonl')],
                           cwd=REPO, capture_output=True, text=True, timeout=TIMEOUT)
     assert done.returncode == 0, done.stderr
     ours = json.loads(done.stdout)
     with open(tmp_path / 'evaluate.jsonl', 'w') as out:
-        theirs = evaluate.evaluate(models, task, maps=[HELD_OUT], limit=limit, predictions=out)
+        theirs = evaluate.evaluate(models, task, maps=list(maps), limit=limit, predictions=out)
     assert set(ours) == set(theirs)
     assert {k: ours[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')} \
         == {k: theirs[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')}
-    assert ours['n'] == limit
+    assert ours['n'] == limit * len(maps)
 
     def lines(name):
         return sorted((json.loads(line) for line in open(tmp_path / name)), key=lambda p: p['id'])
@@ -99,8 +101,8 @@ def assert_one_block_per_episode(path):
 
 
 def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate_scores(models, tmp_path):
-    path, options = tmp_path / 'single', ['--limit', '24', '--split', '3']
-    proc = record(models, path, *options)
+    path, options, maps = tmp_path / 'single', ['--limit', '12', '--split', '3'], (HELD_OUT, 'grid')
+    proc = record(models, path, *options, maps=maps)
     wait_for_finished_file(proc, path)
     proc.send_signal(signal.SIGINT)
     status, _, err = finish(proc)
@@ -109,11 +111,11 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
     report, _, unfinished = score.score(path)   # readable, with every finished episode
     assert 3 <= report['n'] < 24 and len(unfinished) <= 1   # at most the one in flight
 
-    status, out, err = finish(record(models, path, *options, '--resume'))
+    status, out, err = finish(record(models, path, *options, '--resume', maps=maps))
     assert status == 0, err
     assert f'{report["n"]} example(s) were finished earlier' in out
     assert f'recorded {24 - report["n"]} finished episode(s)' in out
-    assert_scores_like_evaluate(models, path, 'single', 24, tmp_path)
+    assert_scores_like_evaluate(models, path, 'single', 12, tmp_path, maps)   # both maps, one planner each
     assert_one_block_per_episode(path)
     names = {t['topic_metadata']['name']: t['message_count']
              for t in bag.read_metadata(path)['topics_with_message_count']}
