@@ -73,6 +73,11 @@ class Tape:
         recorder.listen('/outcome', lambda raw: self.outcomes.setdefault((o := data(raw))['id'], o))
         recorder.listen('/observation', lambda raw: setattr(self, 'observation', data(raw)))
 
+    def stopped(self, episode, stops):
+        """Whether a ``stop`` after the first ``stops`` and the sim's end of ``episode`` are recorded."""
+        return self.stops > stops and (self.observation['episode'], self.observation['result']) == \
+            (episode, 'stopped')
+
 
 class GuardedClient(PlannerClient):
     """A PlannerClient whose every wait fails at once (RuntimeError) when ``guard()`` raises."""
@@ -159,9 +164,7 @@ class Session:
         self.wait(lambda: ident in self.tape.outcomes, f'outcome of {ident}')
         outcome = self.tape.outcomes[ident]
         if outcome['status'] == 'stopped':   # the stop and the sim's end go with the episode in the bag
-            last = self.tape
-            self.wait(lambda: last.stops > stops and (last.observation['episode'],
-                      last.observation['result']) == (number, 'stopped'), f'sim episode {number} stopped')
+            self.wait(lambda: self.tape.stopped(number, stops), f'sim episode {number} stopped')
         return outcome
 
     def close(self):
@@ -248,7 +251,7 @@ def record(args):
             follow_all(session, todo, config, args.split, tally)
         except (Interrupted, RuntimeError, TimeoutError, ValueError) as e:
             status = 128 + received[0] if isinstance(e, Interrupted) else 1
-            tally.failed.insert(0, f'stopped early ({e}); the episode in flight was not finished')
+            tally.failed.insert(0, f'stopped early ({e}); an episode in flight was not finished')
         finally:
             if session is not None:
                 session.close()
@@ -280,6 +283,8 @@ def main(argv=None, prog='law-nav record'):
     except BagError as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
+    except KeyboardInterrupt:   # before anything was started or written
+        return 130
     for line in lines:
         print(f'{prog}: {line}', file=sys.stderr if status else sys.stdout)
     return status
