@@ -4,7 +4,8 @@ Reads the bag's ``/episode`` and ``/outcome`` messages (``msg_docs/bag.md``). An
 finished when the outcome of its instruction (``instruction_id``) has status ``stopped`` or
 ``max_steps``, the two ways ``law-nav evaluate``'s decoders end; its final pose is the outcome's.
 Each example counts once (its first finished episode). Scoring is ``law_nav.metrics``, as in
-``law-nav evaluate``, and ``--json`` prints the same keys as ``law-nav evaluate --json``.
+``law-nav evaluate``, and ``--json`` prints the same keys as ``law-nav evaluate --json`` (its
+``seconds`` is the recording's duration; ``members`` is null: the planner uses whole ensembles).
 """
 import argparse
 import json
@@ -31,6 +32,8 @@ def episodes(path):
         try:
             data = json.loads(msg.data)
         except ValueError:
+            continue
+        if not isinstance(data, dict):
             continue
         if topic == '/episode':
             found.setdefault(data.get('instruction_id'), {**data, 'outcome': None})
@@ -89,6 +92,9 @@ def main(argv=None, prog='law-nav score'):
             for r in rows:
                 out.write(json.dumps({k: r[k] for k in ('id', 'map', 'task', 'actions', 'final_pose')})
                           + '\n')
+    if report['task'] is None:
+        print(f'{prog}: no finished episode in {args.bag}: was it recorded by law-nav record '
+              '(the /episode topic carries the goals)?', file=sys.stderr)
     if unfinished:
         print(f'{prog}: {len(unfinished)} example(s) without a finished episode, not scored: '
               + ' '.join(unfinished), file=sys.stderr)
