@@ -109,11 +109,11 @@ class BagWriter:
                            f'not {storage}')
         if self.path.exists() and not self.info and any(self.path.iterdir()):
             raise BagError(f'{path} exists and is not a bag')
-        self.writer, self.connections, self.count = None, {}, 0
+        self.writer, self.connections = None, {}
 
     def _next_name(self):
-        """``<bag name>_<i>`` for the first i above every finished or abandoned storage file."""
-        taken = [Path(p).stem for p in (self.info or {}).get('relative_file_paths', [])]
+        """``<bag name>_<i>`` for the first i above every storage file, finished or abandoned."""
+        taken = [p.stem for p in self.path.glob('*' + STORAGES[self.storage][1])]
         if (self.path / PARTIAL).is_dir():
             taken += [p.name for p in (self.path / PARTIAL).iterdir()]
         used = [int(s.rsplit('_', 1)[1]) for s in taken if s.rsplit('_', 1)[-1].isdigit()]
@@ -138,24 +138,20 @@ class BagWriter:
         if self.writer is None:
             self._open()
         self.writer.write(self.connections[topic], timestamp_ns, bytes(data))
-        self.count += 1
 
     def split(self):
-        """Finish the open storage file, if it holds any message, and list it in metadata.yaml."""
+        """Finish the open storage file, if a message was written, and list it in metadata.yaml."""
         if self.writer is None:
             return
         writer, self.writer = self.writer, None
         writer.close()
-        if self.count:
-            _, suffix = STORAGES[self.storage]
-            part = read_metadata(writer.path)
-            (writer.path / (writer.path.name + suffix)).replace(self.path / (writer.path.name + suffix))
-            self.info = merge_metadata(self.info, part)
-            _write_metadata(self.path, self.info)
+        name = writer.path.name + STORAGES[self.storage][1]
+        (writer.path / name).replace(self.path / name)
+        self.info = merge_metadata(self.info, read_metadata(writer.path))
+        _write_metadata(self.path, self.info)
         shutil.rmtree(writer.path)
         if not any((self.path / PARTIAL).iterdir()):
             (self.path / PARTIAL).rmdir()
-        self.count = 0
 
     close = split
 

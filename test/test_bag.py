@@ -99,3 +99,13 @@ def test_refusals(tmp_path):
         bag.BagWriter(tmp_path / 'stuff')
     with pytest.raises(bag.BagError, match='no metadata.yaml'):
         list(bag.messages(tmp_path / 'stuff'))
+
+
+def test_a_file_moved_in_but_not_yet_listed_is_never_overwritten(tmp_path):
+    path = tmp_path / 'run'
+    write(path, 'mcap', sample()[:2], split_every=5)
+    (path / 'run_1.mcap').write_bytes(b'half')   # killed between the move and metadata.yaml
+    write(path, 'mcap', sample()[:2], split_every=5)
+    assert bag.read_metadata(path)['relative_file_paths'] == ['run_0.mcap', 'run_2.mcap']
+    assert (path / 'run_1.mcap').read_bytes() == b'half'
+    assert len(list(bag.messages(path))) == 4
