@@ -162,7 +162,7 @@ def render(results, models='models'):
                 f'{pct(r["per_map"][m]["accuracy"])} (n={r["per_map"][m]["n"]})' for m in MAPS
                 if m in r['per_map']) + f' | {pct(r["accuracy"])} (n={r["n"]}) |')
     out += ['', '## 5. Shipped models and training', '',
-            '| folder | members | train / validation sentences | chosen epochs | validation accuracy '
+            '| folder | members | train / selection sentences | chosen epochs | selection-set accuracy '
             '(mean) | training time | size |', '|---|---|---|---|---|---|---|']
     for name, f in results['folds'].items():
         out.append(f'| models/{name} | {f["members"]} | {f["train"]} / {f["validation"]} | '
@@ -172,7 +172,9 @@ def render(results, models='models'):
     total = sum(f['bytes'] for f in results['folds'].values())
     options = {k: v for k, v in next(iter(results['folds'].values()))['options'].items()
                if k not in ('protocol', 'held_out')} if results['folds'] else {}
-    out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options: `{json.dumps(options)}`. '
+    out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options of the first fold: '
+            f'`{json.dumps(options)}` (the others differ at most in members and epochs, as listed). '
+            'The selection set is the validation split (vdev, default) or the test map (vtest). '
             'Training time is the wall clock of one batched run that trains all members of a fold '
             'together on 1 CPU thread (the machine was shared).', '',
             'Protocols. **vDev**: each fold holds out one map; the other two maps are split 90/10 '
