@@ -16,7 +16,7 @@ from law_nav.planner_client import planner_client
 from law_nav_sim.sim_node import DEFAULT_START
 from law_nav_sim.world import CORPUS_WORLDS, WorldError, load_world
 
-DEMO_INSTRUCTION = 'go forward two segments to the lamp'
+DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
 HEADING = {0: 'north', 90: 'east', 180: 'south', 270: 'west'}
 STARTUP = 120.0    # seconds for both processes to come up (importing torch on a busy machine)
 STOP = 15.0        # seconds a child gets to exit after Ctrl-C

@@ -1,6 +1,7 @@
 """``law-nav demo`` end to end: it starts the sim and the planner, and leaves nothing behind."""
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -11,6 +12,8 @@ import pytest
 from conftest import REPO
 from planner_graph import AT_WALL, WALK
 from planner_models import walker
+
+from law_nav.demo import DEMO_INSTRUCTION
 
 DEMO = [sys.executable, '-m', 'law_nav.cli', 'demo']
 DEFAULT_MODEL = REPO / 'models' / 'default'
@@ -49,11 +52,11 @@ def test_demo_json_walks_and_ends_with_the_outcome(domain):
     lines = done.stdout.splitlines()
     outcome = json.loads(lines[-1])
     assert (outcome['status'], outcome['actions'], outcome['final_pose']) == ('stopped', WALK, AT_WALL)
-    assert set(lines[1:3]) == {'instruction: go forward two segments to the lamp',   # any order
+    assert set(lines[1:3]) == {f'instruction: {DEMO_INSTRUCTION}',   # in any order
                                'observation 1: (0, 0) facing east, reset, at the sofa'}
     assert 'action: forward -> observation 3: (2, 0) facing east, ok, at the lamp' in lines
     assert 'action: stop -> observation 5: (3, 0) facing east, stopped' in lines
-    assert lines[-2].startswith('outcome: stopped: stopped after 3 actions (1 sentence)')
+    assert lines[-2].startswith('outcome: stopped: stopped after 3 actions (2 sentences)')
     assert leftovers(domain) == []
 
 
@@ -66,11 +69,13 @@ def test_demo_with_a_missing_model_fails_cleanly(domain, tmp_path):
 
 
 @pytest.mark.skipif(not any(DEFAULT_MODEL.glob('member-*.pt')), reason='models/default not trained yet')
-def test_demo_with_the_shipped_default_model(domain):
+def test_demo_with_the_shipped_default_model_is_the_documented_example(domain):
     done = run_demo('--json', domain=domain)
     assert done.returncode == 0, done.stderr
     outcome = json.loads(done.stdout.splitlines()[-1])
-    assert outcome['status'] == 'stopped' and outcome['final_pose'] is not None
+    [example] = [json.loads(b) for b in re.findall(r'```json\n(.*?)```',
+                                                   (REPO / 'msg_docs' / 'outcome.md').read_text(), re.S)]
+    assert outcome == example   # two sentences: to the hatrack, then to the bar stool
     assert leftovers(domain) == []
 
 
