@@ -130,8 +130,8 @@ def main(argv=None, prog='law-nav demo'):
     args = parser.parse_args(argv)
     try:
         world, start, text = scenario(args.world, args.start, args.instruction)
-    except (WorldError, StopIteration) as e:
-        parser.exit(1, f'{prog}: {e or "no corpus example on that map"}\n')
+    except WorldError as e:
+        parser.exit(1, f'{prog}: {e}\n')
     isolate()
     print(f'{prog}: world {world}, start {describe(dict(zip(("x", "y", "heading"), start)))}, '
           f'ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}; starting the sim and the planner',
