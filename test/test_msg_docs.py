@@ -3,6 +3,7 @@ import json
 import re
 import subprocess
 import sys
+import time
 
 from conftest import REPO, needs_corpus
 from live import sim_process
@@ -37,12 +38,18 @@ def test_every_topic_service_and_parameter_is_documented():
     index = (DOCS / 'README.md').read_text()
     rows = dict(re.findall(r'^\| `(/\w+)` \| [^|]+ \| `([\w/]+)`', index, re.M))
     with sim_process(), connect('law_nav_docs') as client:
-        graph = (client.get_publisher_names_and_types_by_node('sim', '/')
-                 + client.get_subscriber_names_and_types_by_node('sim', '/')
-                 + client.get_service_names_and_types_by_node('sim', '/'))
+        deadline = time.monotonic() + 30   # discovery reports a node's endpoints one by one
+        while True:
+            graph = (client.get_publisher_names_and_types_by_node('sim', '/')
+                     + client.get_subscriber_names_and_types_by_node('sim', '/')
+                     + client.get_service_names_and_types_by_node('sim', '/'))
+            endpoints = {name: types[0] for name, types in graph
+                         if not name.startswith(INFRASTRUCTURE)}
+            if endpoints == rows or time.monotonic() > deadline:
+                break
+            time.sleep(0.1)
         names = client.parameters.list_parameters()
         client.spin_until(names.done, 'parameter list')
-    endpoints = {name: types[0] for name, types in graph if not name.startswith(INFRASTRUCTURE)}
     assert endpoints == rows
     for name in endpoints:
         assert (DOCS / f'{name[1:]}.md').is_file()
