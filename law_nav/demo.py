@@ -4,6 +4,7 @@ Prints each action and the observation that answers it as they happen, then the 
 --json, the outcome as one JSON object on the last line). Both processes are stopped before it exits.
 """
 import argparse
+import ctypes
 import json
 import os
 import signal
@@ -37,6 +38,12 @@ def scenario(world, start, instruction):
     return world, list(start or default_start), instruction or default_text
 
 
+def die_with_parent():
+    """In the child, before exec: get SIGTERM when the parent dies, even by SIGKILL (Linux)."""
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def describe(pose):
     """'(2, 0) facing east' for a pose dict."""
     return f'({pose["x"]}, {pose["y"]}) facing {HEADING.get(pose["heading"], pose["heading"])}'
@@ -58,7 +65,8 @@ class Child:
         self.name, self.log = name, tempfile.TemporaryFile(mode='w+')
         args = [a for p in params for a in ('-p', p)]
         self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *args],
-                                     stdout=self.log, stderr=subprocess.STDOUT, text=True)
+                                     stdout=self.log, stderr=subprocess.STDOUT, text=True,
+                                     preexec_fn=die_with_parent)
 
     def check(self):
         """Raise RuntimeError with the child's output if it has exited."""
