@@ -92,6 +92,12 @@ def find(results, protocol, task, decode, members):
                 == (protocol, task, decode, members))
 
 
+def gap(results, protocol, task):
+    """Our beam-10 ensemble accuracy minus the paper's, in points."""
+    ours = 100 * find(results, protocol, task, 'beam', None)['accuracy']
+    return ours - PAPER[(protocol, 'beam')][TASKS.index(task)]
+
+
 def measured(results):
     """The protocols that have runs, in order."""
     return [p for p in PROTOCOLS if any(r['protocol'] == p for r in results['runs'])]
@@ -130,7 +136,10 @@ def render(results, models='models'):
            'listed with it (section 6); paper numbers are quoted from Mei, Bansal & Walter (AAAI 2016).', '']
     if results['limit']:
         out += [f'**Smoke run: only the first {results["limit"]} examples per map.**', '']
-    out += ['## 1. Table 1: overall accuracy (beam 10, 10-model ensemble)', ''] + table1(results)
+    out += ['## 1. Table 1: overall accuracy (beam 10, whole ensembles; members per fold in section 5)',
+            ''] + table1(results)
+    gaps = [f'{p} ' + ', '.join(f'{t} {gap(results, p, t):+.2f}' for t in TASKS) for p in measured(results)]
+    out += ['', 'Gap to the paper (ours - paper, points): ' + '; '.join(gaps) + '.']
     out += ['', '## 2. Greedy vs beam, one model vs the ensemble', '',
             '| protocol | models | decoding | single | multi | paper single | paper multi |',
             '|---|---|---|---|---|---|---|']
