@@ -20,7 +20,7 @@ from planner_models import HELD_OUT, held_out_model, walker
 
 from law_nav import beam_search, corpus, greedy
 from law_nav.checkpoint import load_policy
-from law_nav_sim.world import Pose
+from law_nav_sim.world import DEMO_WORLD, Pose
 
 
 def sample(examples, n, seed=11):
@@ -137,3 +137,14 @@ def test_ctrl_c_mid_run_exits_cleanly():
             first_action_of(c, 'go forward', 'A', min_seq=seq)   # the worker waits for the answer
             assert planner.interrupt() == 0
         assert 'Traceback' not in planner.output() and 'Exception' not in planner.output()
+
+
+def test_beam_replans_over_dds_when_the_sim_world_differs_from_the_planners(tmp_path):
+    walled = tmp_path / 'walled.xml'   # the sim's world lacks the hall (1, 0)-(2, 0)
+    walled.write_text(DEMO_WORLD.read_text().replace(
+        '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
+    with sim_process(f'world:={walled}'), \
+            planner_process(walker(), 'decode:=beam', 'world:=demo', 'max_steps:=4'), client() as c:
+        out = c.instruct('go forward', TIMEOUT)
+    assert (out['status'], out['actions'], out['replans']) == ('max_steps', ['forward'] * 4, 3)
+    assert out['poses'][1:] == [{'x': 1, 'y': 0, 'heading': 90}] * 4   # blocked after the first
