@@ -109,13 +109,23 @@ def run(world, start, text, planner_params, timeout=STARTUP):
             child.check()
         return True
 
+    shown = []   # seq of each observation printed
+
+    def show(observation):
+        show_observation(observation)
+        shown.append(observation['seq'])
+
+    def done(ident):
+        outcome = client.outcomes.get(ident)
+        return outcome is not None and (outcome['final_seq'] or 0) <= max(shown)
+
     try:
-        with planner_client('law_nav_demo', on_observation=show_observation) as client:
-            client.spin_until(lambda: alive() and client.observation is not None
-                              and client.planner_ready(), 'sim and planner', timeout)
+        with planner_client('law_nav_demo', on_observation=show) as client:
+            client.spin_until(lambda: alive() and shown and client.planner_ready(),
+                              'sim and planner', timeout)
             print(f'instruction: {text}', flush=True)
             ident = client.send(text, 'demo')
-            client.spin_until(lambda: alive() and ident in client.outcomes, 'outcome', timeout)
+            client.spin_until(lambda: alive() and done(ident), 'outcome', timeout)   # all printed
             return client.outcomes[ident]
     finally:
         for child in children:

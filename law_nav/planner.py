@@ -89,6 +89,14 @@ class Run:
     actions: list = field(default_factory=list)
     poses: list = field(default_factory=list)    # dicts, start first
     replans: int = 0
+    seq: int = None                              # of the last observation it used
+
+    def saw(self, observation, action=None):
+        """Record the observation the run starts from, or the one that answered move ``action``."""
+        if action is not None:
+            self.actions.append(action)
+        self.poses.append(observation['pose'])
+        self.seq = observation['seq']
 
 
 class Interrupted(Exception):
@@ -151,13 +159,15 @@ def pose_of(observation):
     return Pose(**observation['pose'])
 
 
-def outcome(job, status, reason, actions=(), poses=(), sentences=0, replans=0, max_chars=None):
-    """The /outcome dict for ``job`` (``poses`` are dicts, start first)."""
+def outcome(job, status, reason, run=None, max_chars=None):
+    """The /outcome dict for ``job``, with what ``run`` did (nothing if not given)."""
+    run = run or Run(job, [])
     text = job.text if max_chars is None or len(job.text) <= max_chars else \
         job.text[:QUOTE] + f'... ({len(job.text)} characters)'
     return {'id': job.id, 'text': text, 'status': status, 'reason': reason,
-            'actions': list(actions), 'poses': list(poses),
-            'final_pose': poses[-1] if poses else None, 'sentences': sentences, 'replans': replans}
+            'actions': run.actions, 'poses': run.poses,
+            'final_pose': run.poses[-1] if run.poses else None, 'final_seq': run.seq,
+            'sentences': len(run.sentences), 'replans': run.replans}
 
 
 def plan(policy, world, pose, sentences, beam, max_steps):
@@ -309,14 +319,14 @@ class Planner:
         run = Run(job, sentences)
         try:
             observation = self._wait(job, self._is_current(job))
-            run.poses.append(observation['pose'])
+            run.saw(observation)
             status, reason = (self._greedy if self.settings.decode == 'greedy' else self._beam)(
                 run, observation)
         except Interrupted as e:
             status, reason = e.status, e.reason
         except WorldError as e:
             status, reason = 'rejected', f'cannot plan: {e}'
-        return outcome(job, status, reason, run.actions, run.poses, len(sentences), run.replans)
+        return outcome(job, status, reason, run)
 
     def _greedy(self, run, observation):
         capped = []
@@ -357,8 +367,7 @@ class Planner:
     def _move(self, run, action):
         """Execute one move; record it and the pose it led to; return its observation."""
         observation = self._act(run.job, action)
-        run.actions.append(action)
-        run.poses.append(observation['pose'])
+        run.saw(observation, action)
         return observation
 
     def _finish(self, run, capped):
@@ -372,7 +381,7 @@ class Planner:
             status, reason = 'stopped', f'stopped after {count(len(run.actions), "action")} ' \
                                         f'({count(n, "sentence")})'
         if not capped or capped[-1] != n - 1:
-            self._act(run.job, 'stop')
+            run.seq = self._act(run.job, 'stop')['seq']
         unknown = sorted({t for s in run.sentences for t in s if t not in self.policy.vocab.index})
         if unknown:
             shown = ', '.join(repr(w) for w in unknown[:SHOW_UNKNOWN])

@@ -52,8 +52,9 @@ def test_demo_json_walks_and_ends_with_the_outcome(domain):
     lines = done.stdout.splitlines()
     outcome = json.loads(lines[-1])
     assert (outcome['status'], outcome['actions'], outcome['final_pose']) == ('stopped', WALK, AT_WALL)
-    assert set(lines[1:3]) == {f'instruction: {DEMO_INSTRUCTION}',   # in any order
-                               'observation 1: (0, 0) facing east, reset, at the sofa'}
+    assert outcome['final_seq'] == 5   # the reset, three forwards, the stop
+    assert lines[1:3] == ['observation 1: (0, 0) facing east, reset, at the sofa',
+                          f'instruction: {DEMO_INSTRUCTION}']
     assert 'action: forward -> observation 3: (2, 0) facing east, ok, at the lamp' in lines
     assert 'action: stop -> observation 5: (3, 0) facing east, stopped' in lines
     assert lines[-2].startswith('outcome: stopped: stopped after 3 actions (2 sentences)')

@@ -51,4 +51,4 @@ def test_the_outcome_page_documents_every_key_and_its_example_is_one():
     [example] = [json.loads(b) for b in re.findall(r'```json\n(.*?)```',
                                                    (DOCS / 'outcome.md').read_text(), re.S)]
     assert {k: type(v) for k, v in example.items()} == \
-        {k: type(v) for k, v in {**real, 'final_pose': {}}.items()}
+        {k: type(v) for k, v in {**real, 'final_pose': {}, 'final_seq': 0}.items()}
