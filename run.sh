@@ -3,7 +3,7 @@
 # Each call first makes sure .venv exists with the pinned requirements (idempotent).
 set -euo pipefail
 cd "$(dirname "$0")"
-VENV=${LAW_NAV_VENV:-.venv}
+VENV=$(realpath -m "${LAW_NAV_VENV:-.venv}")
 stamp="$VENV/.law_nav-requirements"
 if [ ! -x "$VENV/bin/python" ] || ! cmp -s requirements.txt "$stamp"; then
   python3.11 -m venv "$VENV" 2>/dev/null || python3 -m venv "$VENV"
@@ -11,7 +11,7 @@ if [ ! -x "$VENV/bin/python" ] || ! cmp -s requirements.txt "$stamp"; then
   "$VENV/bin/pip" install -q --disable-pip-version-check --no-deps -e .
   cp requirements.txt "$stamp"
 fi
-export VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH"
+export VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH"
 export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 cmd=${1:-demo}; shift || true
 case "$cmd" in
