@@ -7,6 +7,7 @@ Protocols (folds by map, Mei et al. 2016, "Training Details"):
   default  train on all three maps with a 90/10 paragraph split (the planner's default models).
 Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
 validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged.
+The option defaults are the configuration of the shipped vDev models (docs/EXPERIMENTS.md).
 """
 import argparse
 import json
@@ -247,12 +248,12 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--held-out', choices=MAPS, help='test map (vdev, vtest)')
     parser.add_argument('--out', required=True, help='folder for member-NN.pt and train.jsonl')
     parser.add_argument('--members', type=int, default=10)
-    parser.add_argument('--epochs', type=int, default=40)
-    parser.add_argument('--batch', type=int, default=32, help='examples per member per step')
+    parser.add_argument('--epochs', type=int, default=20)
+    parser.add_argument('--batch', type=int, default=8, help='examples per member per step')
     parser.add_argument('--lr', type=float, default=1e-3)
     parser.add_argument('--weight-decay', type=float, default=0.0)
-    parser.add_argument('--unk-rate', type=float, default=0.0, help='word dropout rate')
-    parser.add_argument('--dropout', type=float, default=0.2)
+    parser.add_argument('--unk-rate', type=float, default=0.1, help='word dropout rate')
+    parser.add_argument('--dropout', type=float, default=0.5)
     parser.add_argument('--hidden', type=int, default=100)
     parser.add_argument('--emb', type=int, default=100)
     parser.add_argument('--aligner', default='multi', choices=('multi', 'high', 'none'))
