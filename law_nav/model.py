@@ -102,6 +102,12 @@ class Memory(NamedTuple):
         keys = None if self.keys is None else self.keys[:, index]
         return Memory(self.values[:, index], keys, self.mask[:, index])
 
+    def repeat(self, batch):
+        """View a one-sentence memory as ``batch`` copies of it (no copy is made)."""
+        def grow(t):
+            return None if t is None else t.expand(t.shape[0], batch, *t.shape[2:])
+        return Memory(grow(self.values), grow(self.keys), grow(self.mask))
+
 
 class LAW(nn.Module):
     """Encoder (eq. 4-6), multi-level aligner (eq. 7-9) and decoder with deep output (eq. 10)."""

@@ -60,13 +60,13 @@ class Policy:
 
     def start(self, sentence, batch=1):
         """Return the decoder state at the first step of ``sentence`` (``batch`` hypotheses)."""
-        return self.model.initial_state(sentence.memory.select([0] * batch))
+        return self.model.initial_state(sentence.memory.repeat(batch))
 
     @torch.inference_mode()
     def step(self, sentence, state, observations):
         """Given one observation per hypothesis, return (probabilities (B, 4), new state)."""
         y = torch.tensor([featurize(o) for o in observations]).expand(self.model.members, -1, -1)
-        memory = sentence.memory.select([0] * len(observations))
+        memory = sentence.memory.repeat(len(observations))
         logits, state = self.model.step(memory, state, y)
         return torch.softmax(logits, -1).mean(0), state
 
