@@ -107,7 +107,7 @@ def main(argv=None, prog='law-nav bench'):
     parser.add_argument('--sentences', type=int, default=200, help='sentences to decode')
     parser.add_argument('--epochs', type=int, default=25, help='epochs to extrapolate a fold to')
     parser.add_argument('--members', type=int, default=10)
-    parser.add_argument('--batch', type=int, default=8)
+    parser.add_argument('--batch', type=int, default=2)
     parser.add_argument('--skip-train', action='store_true')
     parser.add_argument('--threads', type=int, default=1)
     parser.add_argument('--out', help='also write the JSON to this file')

@@ -149,12 +149,19 @@ class Data:
         return tokens, lengths, self.rows[index][..., :T], targets[..., :T]
 
 
-def loss_per_member(model, table, tokens, lengths, rows, targets):
-    """Mean NLL of the gold action over each member's real steps, -log P(a*_t | y_t, x_1:N) (M,)."""
+def loss_per_member(model, table, tokens, lengths, rows, targets, per='step'):
+    """Mean NLL of the gold actions, -log P(a*_t | y_t, x_1:N) (eq. 11), one value per member (M,).
+
+    ``per='step'`` averages over all real steps of the batch; ``per='sentence'`` first averages
+    within each sentence, so every sentence weighs the same whatever its length.
+    """
     logits = model(tokens, lengths, table.features[rows])
     nll = F.cross_entropy(logits.flatten(0, 2), targets.flatten().clamp(min=0), reduction='none')
-    real = (targets >= 0).flatten(1).float()
-    return (nll.view_as(real) * real).sum(1) / real.sum(1)
+    real = (targets >= 0).float()
+    nll = nll.view_as(real) * real
+    if per == 'sentence':
+        return (nll.sum(2) / real.sum(2).clamp(min=1)).mean(1)
+    return nll.sum((1, 2)) / real.sum((1, 2))
 
 
 @torch.no_grad()
@@ -193,7 +200,7 @@ def accuracy_per_member(model, table, data, members):
 
 
 def train(train_set, valid_set, config, members=10, epochs=40, batch=32, lr=1e-3, weight_decay=0.0,
-          unk_rate=0.0, seed=0, log=None, progress=True):
+          unk_rate=0.0, seed=0, log=None, progress=True, loss_per='step'):
     """Train; return (model holding each member's best epoch, vocabulary, per-member meta)."""
     torch.manual_seed(seed)
     g = torch.Generator().manual_seed(seed)
@@ -211,7 +218,7 @@ def train(train_set, valid_set, config, members=10, epochs=40, batch=32, lr=1e-3
         batches = data.bucketed(members, batch, g)
         steps = len(batches)
         for s, index in enumerate(batches):
-            loss = loss_per_member(model, table, *data.batch(index, unk_rate, g)).sum()
+            loss = loss_per_member(model, table, *data.batch(index, unk_rate, g), loss_per).sum()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -249,9 +256,11 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--out', required=True, help='folder for member-NN.pt and train.jsonl')
     parser.add_argument('--members', type=int, default=10)
     parser.add_argument('--epochs', type=int, default=20)
-    parser.add_argument('--batch', type=int, default=8, help='examples per member per step')
+    parser.add_argument('--batch', type=int, default=2, help='examples per member per step')
     parser.add_argument('--lr', type=float, default=1e-3)
     parser.add_argument('--weight-decay', type=float, default=0.0)
+    parser.add_argument('--loss-per', default='step', choices=('step', 'sentence'),
+                        help='average the NLL over all steps of a batch, or per sentence first')
     parser.add_argument('--unk-rate', type=float, default=0.1, help='word dropout rate')
     parser.add_argument('--dropout', type=float, default=0.5)
     parser.add_argument('--hidden', type=int, default=100)
@@ -284,7 +293,7 @@ def main(argv=None, prog='law-nav train'):
     with open(out / 'train.jsonl', 'w') as log:
         model, vocab, meta = train(train_set, valid_set, config, args.members, args.epochs, args.batch,
                                    args.lr, args.weight_decay, args.unk_rate, args.seed, log,
-                                   not args.quiet)
+                                   not args.quiet, args.loss_per)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'train': len(train_set),
             'validation': len(valid_set), 'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}

@@ -88,3 +88,21 @@ def test_ensemble_of_one_is_the_model():
     with torch.no_grad():
         q, _ = model.step(memory, state, y)
     assert torch.allclose(probs[0], torch.softmax(q, -1)[0], atol=1e-6)
+
+
+def test_loss_per_step_and_per_sentence():
+    from law_nav.train import loss_per_member
+
+    class Table:
+        features = torch.rand(3, 78)
+
+    model = small(members=2)
+    tokens, lengths = torch.randint(2, 12, (2, 2, 4)), torch.full((2, 2), 4)
+    rows = torch.randint(0, 3, (2, 2, 3))
+    targets = torch.tensor([[[0, 1, 3], [3, -1, -1]]] * 2)      # a 3-step and a 1-step sentence
+    logits = model(tokens, lengths, Table.features[rows])
+    nll = -torch.log_softmax(logits, -1).gather(-1, targets.clamp(min=0)[..., None])[..., 0]
+    per_step = loss_per_member(model, Table, tokens, lengths, rows, targets)
+    per_sentence = loss_per_member(model, Table, tokens, lengths, rows, targets, per='sentence')
+    assert torch.allclose(per_step, (nll[:, 0].sum(-1) + nll[:, 1, 0]) / 4)
+    assert torch.allclose(per_sentence, (nll[:, 0].mean(-1) + nll[:, 1, 0]) / 2)
