@@ -4,7 +4,9 @@ A hypothesis' score is the sum of log P(a_t | y_t, x_1:N) over its actions (eq. 
 every live hypothesis observes the world from its own pose and is extended by each action except
 ``forward`` into a wall; the k best extensions survive, those ending in ``stop`` are finished.
 Multi-sentence: sentence by sentence, the next sentence's beam is seeded with the previous
-sentence's k best finished hypotheses (scores carry over). With k = 1 this is exactly greedy.follow.
+sentence's k best finished hypotheses (scores carry over). The decoder restarts at every sentence,
+so two hypotheses that end a sentence on the same pose have the same future: only the better one is
+kept, and the beam holds k distinct end poses. With k = 1 this is exactly greedy.follow.
 """
 from typing import NamedTuple
 
@@ -22,7 +24,10 @@ class Hypothesis(NamedTuple):
 
 
 def search_sentence(policy, world, seeds, tokens, beam=10, max_steps=MAX_STEPS):
-    """Extend each seed hypothesis through one sentence; return up to ``beam`` finished, best first."""
+    """Extend each seed hypothesis through one sentence; return up to ``beam`` finished, best first.
+
+    Of the finished hypotheses that end on the same pose only the best is returned.
+    """
     sentence = policy.encode(tokens)
     live, state, finished = list(seeds), policy.start(sentence, len(seeds)), []
     for _ in range(max_steps):
@@ -48,7 +53,10 @@ def search_sentence(policy, world, seeds, tokens, beam=10, max_steps=MAX_STEPS):
         state = tuple(s[:, index] for s in state)
         live = [h for _, h in keep]
     finished += live                  # the step cap ends runaway hypotheses where they are
-    return sorted(finished, key=lambda h: -h.score)[:beam]
+    best = {}
+    for h in sorted(finished, key=lambda h: -h.score):
+        best.setdefault(h.poses[-1], h)
+    return list(best.values())[:beam]
 
 
 def follow(policy, world, pose, sentences, beam=10, max_steps=MAX_STEPS):

@@ -53,6 +53,8 @@ def test_beam_returns_best_scoring_hypotheses_first():
     assert [h.score for h in found] == sorted((h.score for h in found), reverse=True)
     again = beam_search.search_sentence(p, world, found, SENTENCES[1], beam=5, max_steps=5)
     assert all(any(h.actions[:len(s.actions)] == s.actions for s in found) for h in again)
+    for hypotheses in (found, again):          # one hypothesis per end pose, the best one
+        assert len({h.poses[-1] for h in hypotheses}) == len(hypotheses)
 
 
 @needs_corpus
