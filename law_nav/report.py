@@ -196,7 +196,8 @@ def render(results, models='models'):
             'start heading resolved as h - 90, the authors\' convention); success = exact final pose. '
             'multi: the 702 paragraphs of Paragraph.xml that have sentences, executed sentence by sentence '
             'from the paragraph\'s start pose (decoder state reset per sentence; beam seeded with the '
-            'previous sentence\'s 10 best); success = final x, y of the paragraph\'s own gold path.', '',
+            'previous sentence\'s 10 best, one per end pose); success = final x, y of the paragraph\'s '
+            'own gold path.', '',
             '## 6. Commands', '', '| measurement | command | seconds |', '|---|---|---|']
     for r in results['runs']:
         out.append(f'| {r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}: '
