@@ -199,34 +199,9 @@ def accuracy_per_member(model, table, data, members):
     return (rows == data.goal).float().mean(1)
 
 
-class Average:
-    """Exponential moving average of a model's parameters, updated after every optimizer step."""
-
-    def __init__(self, model, decay):
-        """Start the average at the model's current parameters."""
-        self.params, self.decay = list(model.parameters()), decay
-        self.mean = [p.detach().clone() for p in self.params]
-
-    def update(self):
-        """Move the average towards the parameters: mean <- decay * mean + (1 - decay) * params."""
-        with torch.no_grad():
-            torch._foreach_lerp_(self.mean, self.params, 1 - self.decay)
-
-    def swap(self):
-        """Exchange the model's parameters with the average (call twice to undo)."""
-        with torch.no_grad():
-            for p, m in zip(self.params, self.mean):
-                t = p.clone()
-                p.copy_(m)
-                m.copy_(t)
-
-
 def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
-          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', ema=0.0):
-    """Train; return (model holding each member's best epoch, vocabulary, per-member meta).
-
-    With ``ema`` > 0, validation and the saved weights use the moving average of the parameters.
-    """
+          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step'):
+    """Train; return (model holding each member's best epoch, vocabulary, per-member meta)."""
     torch.manual_seed(seed)
     g = torch.Generator().manual_seed(seed)
     vocab = Vocabulary.build(e.tokens for e in train_set)
@@ -235,7 +210,6 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
     data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
     model = LAW(config, members).train()
     opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
-    average = Average(model, ema) if ema else None
     best = [-1.0] * members
     best_state = {k: v.clone() for k, v in model.state_dict().items()}
     meta = [{} for _ in range(members)]
@@ -248,14 +222,10 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
             opt.zero_grad()
             loss.backward()
             opt.step()
-            if average:
-                average.update()
             total += loss.item() / members
             if progress:
                 print(f'\repoch {epoch} {s + 1}/{steps} loss {total / (s + 1):.4f}', end='', file=sys.stderr)
         train_time = time.time() - t0
-        if average:
-            average.swap()
         acc = accuracy_per_member(model, table, valid, members).tolist()
         for m, a in enumerate(acc):
             if a > best[m]:
@@ -264,8 +234,6 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
                 for k in best_state:
                     best_state[k][m] = state[k][m]
                 meta[m] = {'epoch': epoch, 'valid_accuracy': a}
-        if average:
-            average.swap()
         record = {'epoch': epoch, 'loss': total / steps, 'valid_accuracy': sum(acc) / members,
                   'valid_accuracy_members': acc, 'train_seconds': train_time,
                   'seconds': time.time() - t0}
@@ -293,8 +261,6 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--weight-decay', type=float, default=0.0)
     parser.add_argument('--loss-per', default='step', choices=('step', 'sentence'),
                         help='average the NLL over all steps of a batch, or per sentence first')
-    parser.add_argument('--ema', type=float, default=0.0,
-                        help='validate and keep a moving average of the weights, decay per step (0: off)')
     parser.add_argument('--unk-rate', type=float, default=0.1, help='word dropout rate')
     parser.add_argument('--dropout', type=float, default=0.5)
     parser.add_argument('--hidden', type=int, default=100)
@@ -327,7 +293,7 @@ def main(argv=None, prog='law-nav train'):
     with open(out / 'train.jsonl', 'w') as log:
         model, vocab, meta = train(train_set, valid_set, config, args.members, args.epochs, args.batch,
                                    args.lr, args.weight_decay, args.unk_rate, args.seed, log,
-                                   not args.quiet, args.loss_per, args.ema)
+                                   not args.quiet, args.loss_per)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'train': len(train_set),
             'validation': len(valid_set), 'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}

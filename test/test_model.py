@@ -106,20 +106,3 @@ def test_loss_per_step_and_per_sentence():
     per_sentence = loss_per_member(model, Table, tokens, lengths, rows, targets, per='sentence')
     assert torch.allclose(per_step, (nll[:, 0].sum(-1) + nll[:, 1, 0]) / 4)
     assert torch.allclose(per_sentence, (nll[:, 0].mean(-1) + nll[:, 1, 0]) / 2)
-
-
-def test_weight_average_moves_towards_parameters_and_swaps_back():
-    from law_nav.train import Average
-
-    model = small(members=2)
-    start = [p.detach().clone() for p in model.parameters()]
-    average = Average(model, decay=0.75)
-    with torch.no_grad():
-        for p in model.parameters():
-            p.add_(1.0)
-    average.update()
-    assert all(torch.allclose(m, s + 0.25) for m, s in zip(average.mean, start))
-    average.swap()
-    assert all(torch.allclose(p, s + 0.25) for p, s in zip(model.parameters(), start))
-    average.swap()
-    assert all(torch.allclose(p, s + 1.0) for p, s in zip(model.parameters(), start))
