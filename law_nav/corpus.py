@@ -14,10 +14,20 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from law_nav_sim.world import STEP, Pose, WorldError, data_root, load_world, missing_corpus_message
+from law_nav_sim.world import (
+    MIRROR,
+    STEP,
+    Pose,
+    WorldError,
+    data_root,
+    load_world,
+    mirror_pose,
+    missing_corpus_message,
+)
 
 START_POLICIES = ('right', 'drop', 'zero')
 TOKEN = re.compile(r"[\w'-]+")
+SWAP = {'left': 'right', 'right': 'left'}
 
 
 def tokenize(text):
@@ -43,6 +53,7 @@ class Example:
     actions: list | None           # None when the raw path is not a sequence of legal steps
     problem: str = ''              # why ``actions`` is None
     sentence_ids: list = field(default_factory=list)   # paragraphs: their sentences, in order
+    raw_path: list = field(default_factory=list)       # the corpus path, before resolve_start
 
     @property
     def goal(self):
@@ -84,15 +95,32 @@ def _parse_path(text):
     return [tuple(p) for p in ast.literal_eval(text.strip())]
 
 
-def _example(node, policy, sentence_ids=()):
-    text = ' '.join(node.find('instruction').text.split())
-    path = resolve_start(_parse_path(node.find('path').text), policy)
+def make_example(id, map_name, text, raw_path, policy, sentence_ids=()):
+    """Resolve the start of ``raw_path`` and derive the gold actions (None if a step is illegal)."""
+    path = resolve_start(raw_path, policy)
     try:
         actions, problem = actions_from_path(path), ''
     except ValueError as e:
         actions, problem = None, str(e)
-    return Example(node.get('id'), node.get('map').lower(), text, tokenize(text), path[0], path,
-                   actions, problem, list(sentence_ids))
+    return Example(id, map_name, text, tokenize(text), path[0], path, actions, problem,
+                   list(sentence_ids), list(raw_path))
+
+
+def _example(node, policy, sentence_ids=()):
+    text = ' '.join(node.find('instruction').text.split())
+    return make_example(node.get('id'), node.get('map').lower(), text,
+                        _parse_path(node.find('path').text), policy, sentence_ids)
+
+
+def mirror(example, policy='right'):
+    """The example in the mirror image of its map: x -> -x, and 'left' <-> 'right' in text and path.
+
+    The raw path is mirrored before its start is resolved, so an unknown start heading still
+    resolves by ``policy`` (a first ``right`` turn for the default policy).
+    """
+    text = re.sub(r'\b(left|right)\b', lambda m: SWAP[m.group(1).lower()], example.text, flags=re.I)
+    return make_example(example.id, example.map + MIRROR, text,
+                        [mirror_pose(p) for p in example.raw_path], policy, example.sentence_ids)
 
 
 def _root(name):
@@ -121,7 +149,9 @@ def load_paragraphs(policy='right'):
 
 @lru_cache(maxsize=None)
 def world(name):
-    """Return the corpus world ``name`` (cached)."""
+    """Return the corpus world ``name``, or its mirror image for ``name + MIRROR`` (cached)."""
+    if name.endswith(MIRROR):
+        return world(name[:-len(MIRROR)]).mirrored()
     return load_world(name)
 
 

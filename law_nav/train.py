@@ -27,7 +27,7 @@ from law_nav.greedy import MAX_STEPS
 from law_nav.model import ACTIONS, LAW, Config
 from law_nav.policy import Vocabulary
 from law_nav_sim.observation import observe
-from law_nav_sim.world import HEADINGS, Pose
+from law_nav_sim.world import HEADINGS, MIRROR, Pose
 
 MAPS = ('grid', 'jelly', 'l')
 PROTOCOLS = ('vdev', 'vtest', 'default')
@@ -81,8 +81,8 @@ def start_variants(examples, policy='right'):
 class Table:
     """Every (map, x, y, heading) as a row: its 78 features and the row each action leads to."""
 
-    def __init__(self, maps=MAPS):
-        """Featurize all poses of ``maps`` once (400 rows for the corpus)."""
+    def __init__(self, maps=MAPS + tuple(m + MIRROR for m in MAPS)):
+        """Featurize all poses of ``maps`` once (400 rows for the corpus, 800 with its mirrors)."""
         self.row, poses = {}, []
         for name in maps:
             for (x, y) in sorted(corpus.world(name).items):
@@ -270,6 +270,8 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--init', default='zero', choices=('zero', 'encoder'), help='decoder s_0')
     parser.add_argument('--start-variants', action='store_true',
                         help='also train unknown-heading sentences from two other start headings')
+    parser.add_argument('--mirror', action='store_true',
+                        help='also train on the mirror images of the training sentences (left <-> right)')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--limit', type=int, help='use only the first N train/validation examples')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
@@ -283,6 +285,8 @@ def main(argv=None, prog='law-nav train'):
         train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
     if args.start_variants:
         train_set = train_set + start_variants(train_set)
+    if args.mirror:
+        train_set = train_set + [m for m in map(corpus.mirror, train_set) if m.actions is not None]
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init}
     out = Path(args.out)

@@ -20,12 +20,21 @@ CORPUS_WORLDS = {'grid': 'map-grid.xml', 'jelly': 'map-jelly.xml', 'l': 'map-l.x
 DEMO_WORLD = Path(__file__).with_name('worlds') / 'demo.xml'
 
 
+MIRROR = '-mirror'          # name suffix of a mirrored world
+
+
 class Pose(NamedTuple):
     """A cell and a heading in degrees (0, 90, 180 or 270; -1 only in raw corpus paths)."""
 
     x: int
     y: int
     heading: int
+
+
+def mirror_pose(pose):
+    """The pose in the mirrored world: x -> -x, east <-> west (an unknown heading -1 stays -1)."""
+    x, y, h = pose
+    return Pose(-x, y, h if h in (-1, 0, 180) else 360 - h)
 
 
 @dataclass(frozen=True)
@@ -87,6 +96,12 @@ class World:
             dx, dy = STEP[h]
             return Pose(x + dx, y + dy, h), True
         return Pose(x, y, h), True
+
+    def mirrored(self):
+        """The left-right mirror image (x -> -x): every ``left`` turn becomes a ``right`` one."""
+        items = {(-x, y): item for (x, y), item in self.items.items()}
+        halls = {frozenset((-x, y) for x, y in pair): hall for pair, hall in self.halls.items()}
+        return World(self.name + MIRROR, items, halls)
 
     def check_pose(self, pose):
         """Raise WorldError unless ``pose`` is on a node with a valid heading."""

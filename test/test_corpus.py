@@ -6,7 +6,7 @@ import pytest
 from conftest import REPO, needs_corpus
 
 from law_nav import corpus
-from law_nav_sim.world import Pose
+from law_nav_sim.world import MIRROR, Pose
 
 pytestmark = needs_corpus
 
@@ -50,3 +50,18 @@ def test_replay_command_reports_only_the_known_bad_examples():
     report = json.loads(out)
     assert {k: (r['pass'], r['fail'], r['failures']) for k, r in report.items()} == {
         'single': (3236, 1, ['1286-6']), 'paragraph': (705, 1, ['807'])}
+
+
+def test_mirrored_examples_replay_on_the_mirrored_maps():
+    single = [e for e in corpus.load_single() if e.actions is not None]
+    swap = {'left': 'right', 'right': 'left'}
+    for e in single:
+        m = corpus.mirror(e)
+        assert m.map == e.map + MIRROR and corpus.replay(m) == ''
+        assert m.tokens == [swap.get(t, t) for t in e.tokens]
+        mirrored = [swap.get(a, a) for a in e.actions]
+        if e.raw_path[0][2] == -1:      # an unknown start still resolves to a first right turn
+            mirrored[0] = e.actions[0]
+        assert m.actions == mirrored
+    e = next(e for e in single if e.text.startswith('Turn left'))
+    assert corpus.mirror(e).text.startswith('Turn right')

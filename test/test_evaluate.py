@@ -3,7 +3,7 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import evaluate, metrics, report, train
+from law_nav import checkpoint, evaluate, metrics, report, train
 from law_nav_sim.world import Pose
 
 
@@ -77,3 +77,14 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     text = md.read_text()
     assert '69.98' in text and '| **this repository (vdev)** |' in text and 'Table 3' in text
     assert len(json.loads(raw.read_text())['runs']) == 16
+
+
+@needs_corpus
+def test_mirror_option_adds_the_mirror_images_to_training_only(tmp_path, capsys):
+    out = tmp_path / 'm'
+    assert train.main(['--protocol', 'vdev', '--held-out', 'grid', '--out', str(out), '--members', '1',
+                       '--epochs', '1', '--limit', '20', '--hidden', '8', '--emb', '8', '--mirror',
+                       '--quiet']) == 0
+    *_, meta = checkpoint.load_member(out / 'member-00.pt')
+    assert (meta['train'], meta['validation'], meta['options']['mirror']) == (40, 20, True)
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])['train'] == 40

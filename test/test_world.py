@@ -1,7 +1,8 @@
 import pytest
 from conftest import needs_corpus
 
-from law_nav_sim.world import ACTIONS, DEMO_WORLD, Pose, WorldError, load_world
+from law_nav_sim.observation import observe
+from law_nav_sim.world import ACTIONS, DEMO_WORLD, HEADINGS, MIRROR, Pose, WorldError, load_world, mirror_pose
 
 
 @needs_corpus
@@ -58,3 +59,22 @@ def test_check_pose():
     for bad in ([4, 0, 0], [0, 0, 45], [0, 0, -1]):
         with pytest.raises(WorldError):
             world.check_pose(bad)
+
+
+def test_mirrored_world_swaps_left_and_right():
+    world = load_world('demo')
+    mirror = world.mirrored()
+    assert mirror.name == world.name + MIRROR and len(mirror.halls) == len(world.halls)
+    assert mirror.mirrored().items == world.items and mirror.mirrored().halls == world.halls
+    for cell in world.items:
+        for h in HEADINGS:
+            pose = Pose(*cell, h)
+            assert mirror_pose(mirror_pose(pose)) == pose
+            seen = observe(world, pose)
+            mirrored = observe(mirror, mirror_pose(pose))
+            assert (mirrored['left'], mirrored['right']) == (seen['right'], seen['left'])
+            assert (mirrored['forward'], mirrored['behind']) == (seen['forward'], seen['behind'])
+            for action, twin in zip(ACTIONS, ('forward', 'right', 'left', 'stop')):
+                after, ok = world.step(pose, action)
+                assert mirror.step(mirror_pose(pose), twin) == (mirror_pose(after), ok)
+    assert mirror_pose(Pose(2, 3, -1)) == Pose(-2, 3, -1)
