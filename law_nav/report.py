@@ -179,10 +179,13 @@ def render(results, models='models'):
                    f'{100 * mean(f["valid_accuracy"]):.2f} | {f["train_seconds"] / 60:.1f} min | '
                    f'{f["bytes"] / 2 ** 20:.1f} MiB |')
     total = sum(f['bytes'] for f in results['folds'].values())
-    options = {k: v for k, v in next(iter(results['folds'].values()))['options'].items()
-               if k not in ('protocol', 'held_out')} if results['folds'] else {}
-    out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options of the first fold: '
-            f'`{json.dumps(options)}` (the others differ at most in members and epochs, as listed). '
+    groups = {}
+    for name, f in results['folds'].items():
+        groups.setdefault(name.split('/')[0], {k: v for k, v in f['options'].items()
+                                               if k not in ('protocol', 'held_out')})
+    out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options of the first fold of each '
+            'folder (the others differ at most in members and epochs, as listed): ' +
+            '; '.join(f'models/{g}: `{json.dumps(o)}`' for g, o in groups.items()) + '. '
             'The selection set is the validation split (vdev, default) or the test map (vtest). '
             'Training time is the wall clock of one batched run that trains all members of a fold '
             'together on 1 CPU thread (the machine was shared).', '',
