@@ -43,11 +43,12 @@ class LoopPolicy(Policy):
         return torch.stack([probs for probs, _ in out]).mean(0), [st for _, st in out]
 
 
-def bench_train(epochs, members, batch, folds=train.MAPS):
+def bench_train(epochs, members, batch, mirror=True, folds=train.MAPS):
     """Seconds for one training epoch per fold, for 1 model and for the batched ensemble."""
     out = {}
     for name in folds:
         tr, va = train.fold_data('vdev', name, seed=0)
+        tr = train.with_mirror_images(tr) if mirror else tr
         row = {}
         for m in (1, members):
             t0 = time.time()
@@ -108,16 +109,19 @@ def main(argv=None, prog='law-nav bench'):
     parser.add_argument('--epochs', type=int, default=25, help='epochs to extrapolate a fold to')
     parser.add_argument('--members', type=int, default=10)
     parser.add_argument('--batch', type=int, default=2)
+    parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
+                        help='train on the mirror images too (as the shipped vDev models)')
     parser.add_argument('--skip-train', action='store_true')
     parser.add_argument('--threads', type=int, default=1)
     parser.add_argument('--out', help='also write the JSON to this file')
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
-    result = {'threads': args.threads, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
+    result = {'threads': args.threads, 'mirror': args.mirror,
+              'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
               'shipped_training': shipped_training(args.models),
               'decode': bench_decode(args.models, args.sentences)}
     if not args.skip_train:
-        result['train'] = bench_train(args.epochs, args.members, args.batch)
+        result['train'] = bench_train(args.epochs, args.members, args.batch, args.mirror)
     text = json.dumps(result, indent=1)
     print(text)
     if args.out:

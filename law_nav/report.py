@@ -181,11 +181,13 @@ def render(results, models='models'):
     total = sum(f['bytes'] for f in results['folds'].values())
     groups = {}
     for name, f in results['folds'].items():
-        groups.setdefault(name.split('/')[0], {k: v for k, v in f['options'].items()
+        options = {'mirror': False, **f['options']}     # models from before --mirror did not mirror
+        groups.setdefault(name.split('/')[0], {k: v for k, v in options.items()
                                                if k not in ('protocol', 'held_out')})
     out += ['', f'All models: {total / 2 ** 20:.1f} MiB. Training options of the first fold of each '
             'folder (the others differ at most in members and epochs, as listed): ' +
             '; '.join(f'models/{g}: `{json.dumps(o)}`' for g, o in groups.items()) + '. '
+            'Train counts include the mirror images where mirror is true. '
             'The selection set is the validation split (vdev, default) or the test map (vtest). '
             'Training time is the wall clock of one batched run that trains all members of a fold '
             'together on 1 CPU thread (the machine was shared).', '',

@@ -7,6 +7,8 @@ Protocols (folds by map, Mei et al. 2016, "Training Details"):
   default  train on all three maps with a 90/10 paragraph split (the planner's default models).
 Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
 validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged.
+``--mirror`` (on by default) adds the mirror image of every training sentence: its map reflected
+left-right and the words and actions ``left`` and ``right`` swapped (``corpus.mirror``).
 The option defaults are the configuration of the shipped vDev models (docs/EXPERIMENTS.md).
 """
 import argparse
@@ -76,6 +78,11 @@ def start_variants(examples, policy='right'):
         left = Pose(x, y, (h + 90) % 360)
         extra += [d, replace(d, start=left, path=[left] + d.path, actions=['left'] + d.actions)]
     return extra
+
+
+def with_mirror_images(examples):
+    """The examples followed by their mirror images (``corpus.mirror``) whose paths are legal."""
+    return list(examples) + [m for m in map(corpus.mirror, examples) if m.actions is not None]
 
 
 class Table:
@@ -270,8 +277,9 @@ def main(argv=None, prog='law-nav train'):
     parser.add_argument('--init', default='zero', choices=('zero', 'encoder'), help='decoder s_0')
     parser.add_argument('--start-variants', action='store_true',
                         help='also train unknown-heading sentences from two other start headings')
-    parser.add_argument('--mirror', action='store_true',
-                        help='also train on the mirror images of the training sentences (left <-> right)')
+    parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
+                        help='also train on the mirror images of the training maps and sentences '
+                             '(left <-> right); the shipped vtest and default models used --no-mirror')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--limit', type=int, help='use only the first N train/validation examples')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
@@ -286,7 +294,7 @@ def main(argv=None, prog='law-nav train'):
     if args.start_variants:
         train_set = train_set + start_variants(train_set)
     if args.mirror:
-        train_set = train_set + [m for m in map(corpus.mirror, train_set) if m.actions is not None]
+        train_set = with_mirror_images(train_set)
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init}
     out = Path(args.out)

@@ -81,10 +81,12 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
 
 @needs_corpus
 def test_mirror_option_adds_the_mirror_images_to_training_only(tmp_path, capsys):
-    out = tmp_path / 'm'
-    assert train.main(['--protocol', 'vdev', '--held-out', 'grid', '--out', str(out), '--members', '1',
-                       '--epochs', '1', '--limit', '20', '--hidden', '8', '--emb', '8', '--mirror',
-                       '--quiet']) == 0
-    *_, meta = checkpoint.load_member(out / 'member-00.pt')
-    assert (meta['train'], meta['validation'], meta['options']['mirror']) == (40, 20, True)
-    assert json.loads(capsys.readouterr().out.splitlines()[-1])['train'] == 40
+    for flag, train_size in (('--mirror', 40), ('--no-mirror', 20)):
+        out = tmp_path / flag
+        assert train.main(['--protocol', 'vdev', '--held-out', 'grid', '--out', str(out), '--members', '1',
+                           '--epochs', '1', '--limit', '20', '--hidden', '8', '--emb', '8', flag,
+                           '--quiet']) == 0
+        *_, meta = checkpoint.load_member(out / 'member-00.pt')
+        assert (meta['train'], meta['validation']) == (train_size, 20)
+        assert meta['options']['mirror'] == (flag == '--mirror')
+        assert json.loads(capsys.readouterr().out.splitlines()[-1])['train'] == train_size
