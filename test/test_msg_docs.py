@@ -38,6 +38,8 @@ def test_every_topic_service_and_parameter_is_documented():
     index = (DOCS / 'README.md').read_text()
     rows = dict(re.findall(r'^\| `(/\w+)` \| [^|]+ \| `([\w/]+)`', index, re.M))
     with sim_process(), connect('law_nav_docs') as client:
+        # endpoints can be matched before the graph knows the node's name
+        client.spin_until(lambda: 'sim' in client.get_node_names(), 'the sim in the graph')
         deadline = time.monotonic() + 30   # discovery reports a node's endpoints one by one
         while True:
             graph = (client.get_publisher_names_and_types_by_node('sim', '/')
