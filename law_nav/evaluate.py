@@ -6,7 +6,9 @@ test map is decoded by the models that never saw it, and scores are size-weighte
   single  each sentence of SingleSentence.xml from its start pose; success = final x, y and heading
           equal the gold final pose.
   multi   each paragraph of Paragraph.xml that has sentences (702 of 706), sentence by sentence from
-          the paragraph's start pose; success = final x, y equal its gold path's final x, y.
+          the first sentence's start pose (--start sentence, the authors' convention) or from the first
+          pose of the paragraph's own path (--start paragraph); success = final x, y equal the final
+          x, y of the paragraph's own gold path.
 ``within``: the fraction whose final node is at most d halls from the gold final node (Table 3).
 Scoring is ``law_nav.metrics`` (shared with ``law-nav score``).
 """
@@ -14,6 +16,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -22,13 +25,25 @@ from law_nav import beam_search, corpus, greedy, metrics, train
 from law_nav.checkpoint import ModelError, load_policy
 from law_nav_sim.world import WorldError
 
+STARTS = ('sentence', 'paragraph')    # where a paragraph starts (examples_of)
 
-def examples_of(task, name):
-    """The single sentences or (non-empty) paragraphs of map ``name``, each with its sentences."""
+
+def examples_of(task, name, start='sentence'):
+    """The single sentences or (non-empty) paragraphs of map ``name``, each with its sentences.
+
+    Every paragraph's heading is unknown (-1) at the start. With ``start='sentence'`` a paragraph
+    starts where its first sentence starts, as in the authors' data (NeuralWalker's ``cleanpath`` is
+    the concatenation of the sentences' paths); with ``'paragraph'`` at the first pose of its own
+    Paragraph.xml path. The two differ in 122 of the 702 paragraphs. The goal is always the end of
+    the paragraph's own path.
+    """
     sentences = {e.id: e for e in corpus.load_single()}
     if task == 'single':
         return [(e, [e.tokens]) for e in sentences.values() if e.map == name]
-    return [(p, [sentences[i].tokens for i in p.sentence_ids])
+    if start not in STARTS:
+        raise ValueError(f'unknown paragraph start {start!r}; use one of {STARTS}')
+    return [(p if start == 'paragraph' else replace(p, start=sentences[p.sentence_ids[0]].start),
+             [sentences[i].tokens for i in p.sentence_ids])
             for p in corpus.load_paragraphs() if p.map == name and p.sentence_ids]
 
 
@@ -39,13 +54,13 @@ def fold_folder(models, name):
 
 
 def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None, members=None,
-             predictions=None):
+             predictions=None, start='sentence'):
     """Decode and score; write one JSON line per example to the file object ``predictions``."""
     results, t0 = [], time.time()
     for name in maps:
         policy = load_policy(fold_folder(models, name), members)
         world = corpus.world(name)
-        for e, sentences in examples_of(task, name)[:limit]:
+        for e, sentences in examples_of(task, name, start)[:limit]:
             if decode == 'beam':
                 actions, poses = beam_search.follow(policy, world, e.start, sentences, beam)
             else:
@@ -57,7 +72,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
     seconds = time.time() - t0
     return {**metrics.summarize(results), 'task': task, 'decode': decode,
             'beam': beam if decode == 'beam' else 1, 'members': members, 'models': str(models),
-            'seconds': seconds}
+            'start': start if task == 'multi' else None, 'seconds': seconds}
 
 
 def member_accuracies(models, maps=train.MAPS, limit=None):
@@ -84,6 +99,9 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--map', choices=train.MAPS, action='append', help='only this test map (repeatable)')
     parser.add_argument('--limit', type=int, help='only the first N examples of each map')
     parser.add_argument('--members', type=int, help='use only the first K members of each ensemble')
+    parser.add_argument('--start', choices=STARTS, default='sentence',
+                        help="multi: start each paragraph at its first sentence's start pose (default) "
+                             "or at the first pose of the paragraph's own path")
     parser.add_argument('--predictions', help='write JSON lines {id, map, task, actions, final_pose}')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
@@ -92,7 +110,7 @@ def main(argv=None, prog='law-nav evaluate'):
     out = open(args.predictions, 'w') if args.predictions else None
     try:
         report = evaluate(args.models, args.task, args.decode, args.beam, args.map or train.MAPS, args.limit,
-                          args.members, out)
+                          args.members, out, args.start)
     except (ModelError, WorldError) as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1

@@ -33,7 +33,7 @@ from law_nav_sim.sim_node import LATCHED
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
 ANSWER = 60.0      # seconds for any single answer once running (the planner reports its own timeouts)
-CONFIG = ('task', 'models', 'decode', 'beam')   # what a resumed run must share with the bag
+CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start')   # what a resumed run must share
 
 
 def test_set(task, maps, limit):
@@ -235,7 +235,8 @@ def record(args):
     """Record the run; return (exit status, lines to report)."""
     writer = BagWriter(args.bag, args.storage)
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
-              'beam': args.beam if args.decode == 'beam' else 1}
+              'beam': args.beam if args.decode == 'beam' else 1,
+              'paragraph_start': 'sentence' if args.task == 'multi' else None}   # as evaluate.examples_of
     if writer.info and not args.resume:
         raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
     earlier = resumable(args.bag, config) if writer.info else set()

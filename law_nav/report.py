@@ -26,6 +26,7 @@ PROTOCOLS = ('vdev', 'vtest')
 README_START, README_END = '<!-- law-nav report: table 1 -->', '<!-- /law-nav report -->'
 TASKS = ('single', 'multi')
 SETTINGS = [('greedy', 1), ('beam', 1), ('greedy', None), ('beam', None)]   # (decode, members)
+OTHER_START = 'paragraph'   # multi is also measured from this start (evaluate.examples_of)
 
 
 def pct(x):
@@ -33,19 +34,20 @@ def pct(x):
     return '–' if x is None else f'{100 * x:.2f}'
 
 
-def command(models, protocol, task, decode, members, limit):
+def command(models, protocol, task, decode, members, limit, start='sentence'):
     """The ``law-nav evaluate`` command line that reproduces one measurement."""
     cmd = f'law-nav evaluate --models {models}/{protocol} --task {task} --decode {decode}'
     cmd += ' --beam 10' if decode == 'beam' else ''
     cmd += f' --members {members}' if members else ''
+    cmd += f' --start {start}' if start != 'sentence' else ''
     return cmd + (f' --limit {limit}' if limit else '') + ' --json'
 
 
 def run(job):
-    """One evaluation (a process-pool task): (models, protocol, task, decode, members, limit)."""
-    models, protocol, task, decode, members, limit = job
+    """One evaluation (a process-pool task): (models, protocol, task, decode, members, limit, start)."""
+    models, protocol, task, decode, members, limit, start = job
     torch.set_num_threads(1)
-    r = evaluate.evaluate(Path(models) / protocol, task, decode, 10, MAPS, limit, members)
+    r = evaluate.evaluate(Path(models) / protocol, task, decode, 10, MAPS, limit, members, None, start)
     return {**r, 'protocol': protocol, 'command': command(*job),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
@@ -55,12 +57,16 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None, prog
 
     Runs of the other protocols are taken from ``previous`` (an earlier report's JSON).
     """
-    todo = [(str(models), p, t, d, m, limit) for p in protocols for t in TASKS for d, m in SETTINGS]
+    todo = [(str(models), p, t, d, m, limit, 'sentence')
+            for p in protocols for t in TASKS for d, m in SETTINGS]
+    todo += [(str(models), p, 'multi', d, None, limit, OTHER_START)
+             for p in protocols for d in ('greedy', 'beam')]
     runs = [r for r in (previous or {}).get('runs', []) if r['protocol'] not in protocols]
     alone = {p: a for p, a in (previous or {}).get('member_accuracy', {}).items() if p not in protocols}
     with ProcessPoolExecutor(jobs) as pool:
         for r in pool.map(run, todo):
-            progress(f'{r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}: '
+            progress(f'{r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"} '
+                     f'start={r["start"]}: '
                      f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
             runs.append(r)
     alone.update({p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in protocols})
@@ -86,10 +92,11 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None, prog
             'torch': torch.__version__, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 
-def find(results, protocol, task, decode, members):
-    """The run with these settings."""
+def find(results, protocol, task, decode, members, start='sentence'):
+    """The run with these settings (runs from before ``--start`` started multi at the paragraph's path)."""
     return next(r for r in results['runs'] if (r['protocol'], r['task'], r['decode'], r['members'])
-                == (protocol, task, decode, members))
+                == (protocol, task, decode, members)
+                and (task == 'single' or r.get('start', 'paragraph') == start))
 
 
 def gap(results, protocol, task):
@@ -153,7 +160,24 @@ def render(results, models='models'):
     out += ['', 'Every member alone (greedy, single-sentence), mean ± sd over the members: ' + ', '.join(
         f'{p} {100 * mean(a):.2f} ± {100 * sd(a):.2f} (min {100 * min(a):.2f}, max {100 * max(a):.2f})'
         for p, a in results['member_accuracy'].items()) + '.', '']
-    out += ['## 3. Table 3: fraction within d halls of the goal (vDev, beam 10, ensemble)', '',
+    out += ['### Where a paragraph starts', '',
+            'Every paragraph starts with an unknown heading (-1), which is resolved as h - 90 from the first '
+            'known heading h that follows it. Multi above starts each paragraph where its first sentence '
+            'starts: the sentences are what the model executes, and the authors\' data does the same '
+            '(NeuralWalker\'s paragraph `cleanpath` is the concatenation of its sentences\' paths). '
+            'Paragraph.xml\'s own path is a separate annotation; started from its first pose instead '
+            '(`--start paragraph`), 122 of the 702 paragraphs start differently (110 in the heading only, '
+            '12 in another cell because their first sentence was discarded from the corpus). '
+            'Either way success is the final x, y of the paragraph\'s own path.', '',
+            '| protocol | decoding (ensemble) | multi from the first sentence\'s start | '
+            'multi from the paragraph path\'s start | paper |', '|---|---|---|---|---|']
+    for protocol in measured(results):
+        for decode in ('greedy', 'beam'):
+            a, b = (find(results, protocol, 'multi', decode, None, st)['accuracy']
+                    for st in ('sentence', OTHER_START))
+            out.append(f'| {protocol} | {decode}{" 10" if decode == "beam" else ""} | {pct(a)} | {pct(b)} | '
+                       f'{PAPER[(protocol, decode)][1]} |')
+    out += ['', '## 3. Table 3: fraction within d halls of the goal (vDev, beam 10, ensemble)', '',
             '| task | | d = 0 | d = 1 | d = 2 | d = 3 |', '|---|---|---|---|---|---|']
     for task in TASKS:
         if 'vdev' in measured(results):
@@ -200,12 +224,13 @@ def render(results, models='models'):
             '', 'Tasks. single: the 3,237 sentences of SingleSentence.xml from their start pose (unknown '
             'start heading resolved as h - 90, the authors\' convention); success = exact final pose. '
             'multi: the 702 paragraphs of Paragraph.xml that have sentences, executed sentence by sentence '
-            'from the paragraph\'s start pose (decoder state reset per sentence; beam seeded with the '
-            'previous sentence\'s 10 best, one per end pose); success = final x, y of the paragraph\'s '
-            'own gold path.', '',
+            'from the first sentence\'s start pose (section 2; decoder state reset per sentence; beam '
+            'seeded with the previous sentence\'s 10 best, one per end pose); success = final x, y of the '
+            'paragraph\'s own gold path.', '',
             '## 6. Commands', '', '| measurement | command | seconds |', '|---|---|---|']
     for r in results['runs']:
-        out.append(f'| {r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}: '
+        where = f' start={r["start"]}' if r.get('start', 'sentence') not in (None, 'sentence') else ''
+        out.append(f'| {r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}{where}: '
                    f'{pct(r["accuracy"])} | `{r["command"]}` | {r["seconds"]:.0f} |')
     return '\n'.join(out) + '\n'
 

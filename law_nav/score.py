@@ -68,6 +68,7 @@ def score(path):
     info = bag.read_metadata(path)
     report = {**metrics.summarize(rows), 'task': first.get('task'), 'decode': first.get('decode'),
               'beam': first.get('beam'), 'members': None, 'models': first.get('models'),
+              'start': first.get('paragraph_start'),
               'seconds': info['duration']['nanoseconds'] / 1e9}
     unfinished = list(dict.fromkeys(e['id'] for e in found if e['id'] not in done))
     return report, rows, unfinished

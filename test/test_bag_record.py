@@ -58,11 +58,20 @@ def wait_for_finished_file(proc, path):
         time.sleep(0.05)
 
 
-def child(pid, module):
-    """The pid of the child process of ``pid`` running ``python -m module``."""
-    kids = [int(k) for f in Path(f'/proc/{pid}/task').glob('*/children') for k in f.read_text().split()]
-    [found] = [k for k in kids if module in Path(f'/proc/{k}/cmdline').read_text().split('\0')]
-    return found
+def child(pid, module, timeout=30):
+    """The pid of the child process of ``pid`` running ``python -m module``.
+
+    /proc's children lists are a best-effort snapshot (they can miss a child on a busy machine),
+    so look again until the child shows up.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        kids = [int(k) for f in Path(f'/proc/{pid}/task').glob('*/children') for k in f.read_text().split()]
+        found = [k for k in kids if module in Path(f'/proc/{k}/cmdline').read_text().split('\0')]
+        if len(found) == 1 or time.monotonic() > deadline:
+            [pid_of_child] = found
+            return pid_of_child
+        time.sleep(0.1)
 
 
 def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_OUT,)):
@@ -74,8 +83,8 @@ def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_
     with open(tmp_path / 'evaluate.jsonl', 'w') as out:
         theirs = evaluate.evaluate(models, task, maps=list(maps), limit=limit, predictions=out)
     assert set(ours) == set(theirs)
-    assert {k: ours[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')} \
-        == {k: theirs[k] for k in ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models')}
+    keys = ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models', 'start')
+    assert {k: ours[k] for k in keys} == {k: theirs[k] for k in keys}
     assert ours['n'] == limit * len(maps)
 
     def lines(name):
@@ -179,3 +188,10 @@ def test_resume_refuses_other_settings_and_record_refuses_an_existing_bag(models
     assert status == 1 and 'exists; pass --resume' in err
     status, _, err = finish(record(models, path, '--limit', '1', '--decode', 'beam', '--resume'))
     assert status == 1 and "recorded with decode ['greedy'], not beam" in err
+    old = tmp_path / 'old-multi'   # recorded before paragraphs started at their first sentence
+    writer = bag.BagWriter(old)
+    episode = {**episode, 'task': 'multi', 'id': '3', 'instruction_id': '3@test'}
+    writer.write('/episode', 1, serialize_message(String(data=json.dumps(episode))))
+    writer.close()
+    status, _, err = finish(record(models, old, '--limit', '1', '--task', 'multi', '--resume'))
+    assert status == 1 and "recorded with paragraph_start ['None'], not sentence" in err

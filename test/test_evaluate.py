@@ -3,7 +3,7 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import checkpoint, evaluate, metrics, report, train
+from law_nav import checkpoint, corpus, evaluate, metrics, report, train
 from law_nav_sim.world import Pose
 
 
@@ -37,10 +37,17 @@ def test_split_by_paragraph_does_not_leak():
 
 @needs_corpus
 def test_multi_examples_are_paragraphs_with_sentences():
-    paragraphs = [p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.examples_of('multi', name)]
-    assert len(paragraphs) == 702
+    first = {e.id: e.start for e in corpus.load_single()}
+    by_sentence, by_path = ([p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.examples_of(
+        'multi', name, start)] for start in evaluate.STARTS)
+    assert len(by_sentence) == len(by_path) == 702
+    assert all(p.start == first[p.sentence_ids[0]] for p in by_sentence)
+    assert all(p.start == p.path[0] for p in by_path)
+    assert [p.goal for p in by_sentence] == [p.goal for p in by_path]
+    moved = [(a, b) for a, b in zip(by_sentence, by_path) if a.start != b.start]
+    assert len(moved) == 122 and sum(a.start[:2] != b.start[:2] for a, b in moved) == 12
     p, sentences = evaluate.examples_of('multi', 'grid')[0]
-    assert len(sentences) == len(p.sentence_ids) and p.start == p.path[0]
+    assert len(sentences) == len(p.sentence_ids)
 
 
 @needs_corpus
@@ -65,6 +72,10 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
         assert set(out['within']) == {'0', '1', '2', '3'} and 0 <= out['accuracy'] <= 1
         rows = [json.loads(line) for line in open(predictions)]
         assert len(rows) == 6 and set(rows[0]) == {'id', 'map', 'task', 'actions', 'final_pose'}
+        assert out['start'] == ('sentence' if task == 'multi' else None)
+    assert evaluate.main(['--models', str(tmp_path / 'vdev'), '--task', 'multi', '--start', 'paragraph',
+                          '--limit', '2', '--json']) == 0
+    assert json.loads(capsys.readouterr().out)['start'] == 'paragraph'
     assert evaluate.main(['--models', str(tmp_path / 'nothing'), '--json']) == 1
     md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
     readme = tmp_path / 'README.md'
@@ -76,7 +87,10 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
         readme.read_text() and readme.read_text().endswith('tail\n')
     text = md.read_text()
     assert '69.98' in text and '| **this repository (vdev)** |' in text and 'Table 3' in text
-    assert len(json.loads(raw.read_text())['runs']) == 16
+    runs = json.loads(raw.read_text())['runs']
+    assert len(runs) == 20 and sum(r['start'] == 'paragraph' for r in runs) == 4
+    assert '### Where a paragraph starts' in text
+    assert '--task multi --decode beam --beam 10 --start paragraph' in text
 
 
 @needs_corpus
