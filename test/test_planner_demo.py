@@ -26,9 +26,9 @@ def run_demo(*args, domain):
                           cwd=REPO)
 
 
-def leftovers(domain):
-    """PIDs of law_nav processes still running on ``domain``."""
-    found = []
+def commands(domain):
+    """{pid: command line} of the law_nav processes still running on ``domain``."""
+    found = {}
     for proc in Path('/proc').glob('[0-9]*'):
         try:
             env = (proc / 'environ').read_bytes().split(b'\0')
@@ -36,8 +36,13 @@ def leftovers(domain):
         except OSError:
             continue
         if f'ROS_DOMAIN_ID={domain}'.encode() in env and b'law_nav' in cmd:
-            found.append(int(proc.name))
+            found[int(proc.name)] = cmd.split(b'\0')
     return found
+
+
+def leftovers(domain):
+    """PIDs of law_nav processes still running on ``domain``."""
+    return list(commands(domain))
 
 
 @pytest.fixture
@@ -85,9 +90,13 @@ def test_demo_stops_its_children_when_terminated(domain):
     demo = subprocess.Popen(DEMO + ['--model', str(walker())], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, env=env, cwd=REPO)
     deadline = time.monotonic() + 120
-    while len(leftovers(domain)) < 3:   # the demo, the sim and the planner are up
-        assert time.monotonic() < deadline and demo.poll() is None
+    children = (b'law_nav_sim.sim_node', b'law_nav.planner_node')
+    while not all(any(c in cmd for cmd in commands(domain).values()) for c in children):
+        assert time.monotonic() < deadline and demo.poll() is None   # the sim and the planner run
         time.sleep(0.05)
     demo.send_signal(signal.SIGTERM)
     assert demo.wait(timeout=120) == 130
+    deadline = time.monotonic() + 10   # a child that got its parent-death signal may still be exiting
+    while leftovers(domain) and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert leftovers(domain) == []
