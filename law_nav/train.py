@@ -279,7 +279,7 @@ def main(argv=None, prog='law-nav train'):
                         help='also train unknown-heading sentences from two other start headings')
     parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
                         help='also train on the mirror images of the training maps and sentences '
-                             '(left <-> right); the shipped vtest and default models used --no-mirror')
+                             '(left <-> right); the shipped default models used --no-mirror')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--limit', type=int, help='use only the first N train/validation examples')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
