@@ -12,7 +12,8 @@ ITEM_ORDER = ('hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel')
 SEEN_ORDER = ('butterfly', 'fish', 'tower', 'concrete', 'yellow', 'flower', 'grass', 'brick',
               'gravel', 'wood', 'blue') + ITEM_ORDER
 INDEX = {name: i for i, name in enumerate(SEEN_ORDER)}
-NUM_FEATURES = len(ITEM_ORDER) + len(DIRECTIONS) * (len(SEEN_ORDER) + 1)
+VIEW_FEATURES = len(SEEN_ORDER) + 1                          # one direction's 18 numbers
+NUM_FEATURES = len(ITEM_ORDER) + len(DIRECTIONS) * VIEW_FEATURES
 
 
 def direction_counts(view):

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import torch
 import torch.nn as nn
 
-from law_nav.features import NUM_FEATURES
+from law_nav.features import ITEM_ORDER, NUM_FEATURES, VIEW_FEATURES
 
 ACTIONS = ('forward', 'left', 'right', 'stop')
 
@@ -28,6 +28,7 @@ class Config:
     aligner: str = 'multi'          # multi: [x_j; h_j] (eq. 7) | high: h_j only | none: uniform
     encoder: str = 'bi'             # bi | uni | none (embeddings straight to the aligner)
     init: str = 'zero'              # decoder s_0: zero | encoder (tanh of a map of mean_j h_j)
+    head: str = 'paper'             # q_t: paper (eq. 10d) | view (+ each direction's view scored)
 
     def __post_init__(self):
         """Reject switches the model does not know."""
@@ -37,6 +38,8 @@ class Config:
             raise ValueError(f'unknown encoder {self.encoder!r}')
         if self.init not in ('zero', 'encoder'):
             raise ValueError(f'unknown decoder init {self.init!r}')
+        if self.head not in ('paper', 'view'):
+            raise ValueError(f'unknown action head {self.head!r}')
 
     @property
     def annotation(self):
@@ -142,6 +145,12 @@ class LAW(nn.Module):
         self.Ls = Linear(M, c.hidden, c.hidden, bias=False)
         self.Lz = Linear(M, c.context, c.hidden, bias=False)
         self.L0 = Linear(M, c.hidden, len(ACTIONS))
+        if c.head == 'view':
+            self.G = Linear(M, VIEW_FEATURES, c.hidden)                       # one view's code
+            self.K = Linear(M, c.hidden, c.hidden, bias=False)                 # what to look for
+            turn = torch.zeros(4, len(ACTIONS))                                # forward, left, right,
+            turn[0, 0] = turn[1, 1] = turn[2, 2] = 1.0                         # behind -> actions
+            self.A = nn.Parameter(turn.expand(M, 4, len(ACTIONS)).clone())
         self.drop = nn.Dropout(c.dropout)
 
     def dropout(self, x, noise=None):
@@ -218,7 +227,12 @@ class LAW(nn.Module):
         z, alpha = self.attend(memory, state[0])
         s, c = self.dec(torch.cat([Ey, z], -1), state)                       # eq. 10a-c
         out = self.dropout(Ey + self.Ls(s) + self.Lz(z), None if noise is None else noise[:, 1])
-        return self.L0(out), (s, c), alpha                                   # eq. 10d
+        q = self.L0(out)                                                     # eq. 10d
+        if self.config.head == 'view':                                       # one scorer, 4 views:
+            views = features[..., len(ITEM_ORDER):].unflatten(-1, (4, VIEW_FEATURES))
+            r = (torch.tanh(self.G(views)) * self.K(out)[..., None, :]).sum(-1)   # r_d = K out . g(y_d)
+            q = q + torch.einsum('m...d,mda->m...a', r, self.A)                # + sum_d r_d A_d
+        return q, (s, c), alpha
 
     def forward(self, tokens, lengths, features, noise=None):
         """Teacher-forced logits (M, B, T, 4) for world states (M, B, T, 78) along gold paths.

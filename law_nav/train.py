@@ -322,6 +322,9 @@ def options(prog='law-nav train'):
     parser.add_argument('--encoder', default='bi', choices=('bi', 'uni', 'none'),
                         help='bidirectional or unidirectional LSTM encoder, or none')
     parser.add_argument('--init', default='zero', choices=('zero', 'encoder'), help='decoder s_0')
+    parser.add_argument('--head', default='paper', choices=('paper', 'view'),
+                        help='action scores: the paper\'s deep output, or also one shared scorer '
+                             'of the forward, left, right and behind views (turn to what is named)')
     parser.add_argument('--start-headings', choices=('convention', 'all'), default='convention',
                         help='unknown-heading sentences (train and validation) from the corpus '
                              'convention h - 90 only, or from all four start headings')
@@ -353,7 +356,8 @@ def main(argv=None, prog='law-nav train'):
     if args.mirror:
         train_set = with_mirror_images(train_set)
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
-              'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init}
+              'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
+              'head': args.head}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob('member-*.pt'):

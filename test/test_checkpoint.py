@@ -17,9 +17,9 @@ from law_nav.policy import Vocabulary
 WORDS = ['go', 'left', 'right']
 
 
-def saved(tmp_path, members=2):
+def saved(tmp_path, members=2, **switches):
     torch.manual_seed(0)
-    model = LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    model = LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8, **switches), members)
     for m in range(members):
         save_member(tmp_path / f'member-{m:02d}.pt', model, m, Vocabulary(WORDS), {'epoch': m})
     return model
@@ -32,7 +32,13 @@ def test_quantize_error_is_small():
 
 
 def test_round_trip(tmp_path):
-    model = saved(tmp_path)
+    for head in ('paper', 'view'):
+        check_round_trip(tmp_path / head, head=head)
+
+
+def check_round_trip(tmp_path, **switches):
+    tmp_path.mkdir()
+    model = saved(tmp_path, **switches)
     config, words, state, meta = load_member(tmp_path / 'member-01.pt')
     assert config == model.config and words == WORDS and meta == {'epoch': 1}
     policy = load_policy(tmp_path)

@@ -129,3 +129,33 @@ def test_loss_per_step_and_per_sentence():
     per_sentence = loss_per_member(model, Table, tokens, lengths, rows, targets, per='sentence')
     assert torch.allclose(per_step, (nll[:, 0].sum(-1) + nll[:, 1, 0]) / 4)
     assert torch.allclose(per_sentence, (nll[:, 0].mean(-1) + nll[:, 1, 0]) / 2)
+
+
+def test_view_head_scores_each_turn_from_the_view_in_that_direction():
+    """head='view': with the deep output and E y_t silenced, swapping the left and right views swaps the
+    left and right scores, and the forward and stop scores stay; a new view moves a score."""
+    model = small(members=2, head='view')
+    with torch.no_grad():
+        model.L0.weight.zero_()
+        model.E.weight.zero_()                                      # the state no longer sees y_t
+        model.L0.bias.copy_(torch.tensor([0.5, -0.25, -0.25, 1.0]))
+    tokens, lengths = torch.randint(2, 12, (2, 1, 4)), torch.full((2, 1), 4)
+    y = torch.rand(2, 1, 1, 78)
+    views = y[..., 6:].unflatten(-1, (4, 18))
+    swapped = torch.cat([y[..., :6], views[..., [0, 2, 1, 3], :].flatten(-2)], -1)
+    a, b = model(tokens, lengths, y)[:, 0, 0], model(tokens, lengths, swapped)[:, 0, 0]
+    assert torch.allclose(a[:, [0, 3]], b[:, [0, 3]], atol=1e-6)
+    assert torch.allclose(a[:, [1, 2]], b[:, [2, 1]], atol=1e-6)
+    assert torch.allclose(a[:, 3], torch.ones(2))                  # stop: the bias alone
+    assert not torch.allclose(a[:, 1], a[:, 2])                     # the two views differ
+    plain = small(members=2)
+    assert not hasattr(plain, 'A') and len(list(plain.parameters())) < len(list(model.parameters()))
+
+
+def test_unknown_head_is_refused():
+    try:
+        Config(vocab_size=5, head='lookaround')
+    except ValueError as e:
+        assert 'lookaround' in str(e)
+    else:
+        raise AssertionError('an unknown head was accepted')
