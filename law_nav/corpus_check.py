@@ -7,7 +7,7 @@ optional: only ``--lang zh`` needs them.
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-from law_nav_sim.world import CORPUS_WORLDS, WorldError, data_root, parse_world
+from law_nav_sim.world import CORPUS_WORLDS, WorldError, corpus_source, data_root, parse_world
 
 INSTRUCTIONS = 'instructions/chen_mooney'
 MAPS = 'maps/chen_mooney'
@@ -59,7 +59,7 @@ def check(root=None):
     """Return (the corpus folder, a Finding per file); ``root`` defaults to ``data_root()``."""
     root = data_root() if root is None else root
     if not root.is_dir():
-        return root, [Finding(str(root), False, 'folder does not exist')]
+        return root, [Finding(str(root), False, f'folder does not exist ({corpus_source()})')]
     return root, [check_map(root, name, file) for name, file in CORPUS_WORLDS.items()] + \
         [check_examples(root, file, *spec) for file, spec in EXAMPLES.items()]
 

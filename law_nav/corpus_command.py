@@ -1,6 +1,7 @@
 """``law-nav corpus check``: whether the SAIL corpus is where law_nav reads it, complete and readable.
 
-Checks the folder ``$LAW_NAV_DATA`` (default ``../shared/sail``; README.md, "The SAIL corpus"):
+Checks the folder ``$LAW_NAV_DATA`` (default: ``shared/sail`` beside the checkout, whatever the
+working directory; README.md, "The SAIL corpus"):
 the three maps in maps/chen_mooney/ and the instructions in instructions/chen_mooney/
 (3,237 sentences in SingleSentence.xml, 706 paragraphs in Paragraph.xml; the Mandarin files are
 optional). Prints one line per file and exits 0 if everything needed is there, 1 if not.

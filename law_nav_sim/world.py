@@ -49,22 +49,34 @@ class WorldError(ValueError):
     """A world that cannot be found or read."""
 
 
-def data_root():
-    """Return the SAIL corpus folder: ``$LAW_NAV_DATA``, else ``../shared/sail``.
+# The corpus when LAW_NAV_DATA is not set: shared/sail beside the law_nav checkout (the folder that
+# holds law_nav_sim/), found from this file, never from the working directory.
+DEFAULT_CORPUS = Path(__file__).resolve().parents[2] / 'shared' / 'sail'
 
-    The default is tried against the working directory, then against the source checkout.
+
+def data_root():
+    """Return the SAIL corpus folder: ``$LAW_NAV_DATA``, else ``DEFAULT_CORPUS``.
+
+    The default does not depend on the working directory: it is ``../shared/sail`` seen from the
+    checkout (or from the folder an installed package lives in, where it is usually missing, and
+    the error says to set LAW_NAV_DATA).
     """
     if 'LAW_NAV_DATA' in os.environ:
         return Path(os.environ['LAW_NAV_DATA'])
-    here = Path('../shared/sail')
-    beside_checkout = Path(__file__).resolve().parents[1].parent / 'shared' / 'sail'
-    return here if here.is_dir() or not beside_checkout.is_dir() else beside_checkout
+    return DEFAULT_CORPUS
+
+
+def corpus_source():
+    """Where the corpus folder comes from, for error messages."""
+    if 'LAW_NAV_DATA' in os.environ:
+        return f'LAW_NAV_DATA is {os.environ["LAW_NAV_DATA"]!r}'
+    return f'LAW_NAV_DATA is not set, so the default {DEFAULT_CORPUS} (beside the checkout) is used'
 
 
 def missing_corpus_message(path):
     """Explain what to do when a corpus file is not where it should be."""
-    return (f'SAIL corpus file not found: {path}. Point LAW_NAV_DATA at the folder that holds '
-            'maps/chen_mooney/ and instructions/chen_mooney/ (default ../shared/sail); '
+    return (f'SAIL corpus file not found: {path} ({corpus_source()}). Point LAW_NAV_DATA at the '
+            'folder that holds maps/chen_mooney/ and instructions/chen_mooney/; '
             '`law-nav corpus check` lists what is missing, README.md says where to get it.')
 
 

@@ -50,3 +50,46 @@ def test_a_broken_corpus_says_exactly_what_is_missing(tmp_path):
     assert '  skip  instructions/chen_mooney/Paragraph_Mandarin.xml: missing (optional: only --lang zh ' \
         'needs it)' in lines
     assert lines[-1].startswith('not usable: see README.md')
+
+
+LOAD = ('import sys\nfrom law_nav_sim.world import WorldError, data_root, load_world\nprint(data_root())\n'
+        'try:\n    print(len(load_world("grid").items))\nexcept WorldError as e:\n    sys.exit(str(e))\n')
+
+
+def without_corpus_setting(**extra):
+    env = {k: v for k, v in os.environ.items() if k != 'LAW_NAV_DATA'}
+    return {**env, **extra}
+
+
+@needs_corpus
+def test_the_default_corpus_is_found_from_the_checkout_not_the_working_directory(tmp_path):
+    """A decoy ../shared/sail beside the working directory is not read; the one beside the
+    checkout is, and `law-nav corpus check` finds it from anywhere."""
+    (tmp_path / 'shared' / 'sail' / 'maps').mkdir(parents=True)   # an empty corpus, cwd-relative
+    cwd = tmp_path / 'elsewhere'
+    cwd.mkdir()
+    env = without_corpus_setting(PYTHONPATH=str(REPO))
+    done = subprocess.run([sys.executable, '-c', LOAD], capture_output=True, text=True, timeout=120,
+                          cwd=cwd, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [str(REPO.parent / 'shared' / 'sail'), '28']   # grid's nodes
+    checked = subprocess.run(CHECK + ['--json'], capture_output=True, text=True, timeout=120,
+                             cwd=cwd, env=env)
+    assert checked.returncode == 0 and json.loads(checked.stdout)['usable'], checked.stdout
+
+
+def test_a_package_with_no_corpus_beside_it_says_to_set_law_nav_data(tmp_path):
+    """Installed away from a checkout (here: a copy of law_nav_sim), the default is missing and the
+    error names LAW_NAV_DATA and the folder that was tried."""
+    shutil.copytree(REPO / 'law_nav_sim', tmp_path / 'site' / 'law_nav_sim',
+                    ignore=shutil.ignore_patterns('__pycache__'))
+    env = without_corpus_setting(PYTHONPATH=str(tmp_path / 'site'))
+    done = subprocess.run([sys.executable, '-c', LOAD], capture_output=True, text=True, timeout=120,
+                          cwd=tmp_path, env=env)
+    default = tmp_path / 'shared' / 'sail'
+    assert done.returncode == 1 and done.stdout.splitlines() == [str(default)]
+    assert done.stderr.strip() == (
+        f'SAIL corpus file not found: {default}/maps/chen_mooney/map-grid.xml (LAW_NAV_DATA is not '
+        f'set, so the default {default} (beside the checkout) is used). Point LAW_NAV_DATA at the '
+        'folder that holds maps/chen_mooney/ and instructions/chen_mooney/; `law-nav corpus check` '
+        'lists what is missing, README.md says where to get it.')
