@@ -122,9 +122,16 @@ def search_sentence(policy, world, seeds, tokens, beam=10, max_steps=MAX_STEPS):
 def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None):
     """Beam-search many instructions (world, start pose, sentences) at once; return (actions, poses) each.
 
-    Exactly what searching each example alone gives. Sentence k of every example is searched from
-    the beam sentence k - 1 left, sentences of similar length in one ``search``; ``done(n)`` is
-    called after each group of n sentences.
+    Exactly what searching each example alone gives: the best of ``finals``.
+    """
+    return [(b[0].actions, b[0].poses) for b in finals(policy, examples, beam, max_steps, words, done)]
+
+
+def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None):
+    """Each example's final beam: up to ``beam`` hypotheses, best first, one per end pose.
+
+    Sentence k of every example is searched from the beam sentence k - 1 left, sentences of
+    similar length in one ``search``; ``done(n)`` is called after each group of n sentences.
     """
     if not examples:
         return []
@@ -137,7 +144,7 @@ def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, don
             beams[i] = hypotheses
         if done is not None:
             done(len(todo))
-    return [(b[0].actions, b[0].poses) for b in beams]
+    return beams
 
 
 def follow(policy, world, pose, sentences, beam=10, max_steps=MAX_STEPS):

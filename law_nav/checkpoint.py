@@ -58,18 +58,24 @@ def load_member(path):
     own config implies (every weight present with its shape, finite, a vocabulary of
     ``vocab_size - 2`` distinct words); anything else is a ModelError naming the problem.
     """
+    blob = read_blob(path, FORMAT)
+    try:
+        return check_member(blob)
+    except ModelError as e:
+        raise ModelError(f'{path}: {e}') from None
+
+
+def read_blob(path, fmt):
+    """The dict in file ``path`` (``torch.load(..., weights_only=True)``), whose format is ``fmt``."""
     try:
         blob = torch.load(path, map_location='cpu', weights_only=True)
     except FileNotFoundError:
         raise ModelError(f'model file not found: {path}') from None
     except Exception as e:   # truncated zip, pickle of another kind, random bytes
         raise ModelError(f'{path}: not a law_nav model file ({unreadable(e)})') from None
-    if not isinstance(blob, dict) or blob.get('format') != FORMAT:
-        raise ModelError(f'{path}: not a law_nav model file (expected format {FORMAT})')
-    try:
-        return check_member(blob)
-    except ModelError as e:
-        raise ModelError(f'{path}: {e}') from None
+    if not isinstance(blob, dict) or blob.get('format') != fmt:
+        raise ModelError(f'{path}: not a law_nav model file (expected format {fmt})')
+    return blob
 
 
 def check_member(blob):
@@ -84,23 +90,38 @@ def check_member(blob):
         config = Config(**config)
     except (TypeError, ValueError) as e:
         raise ModelError(f'malformed config ({e})') from None
-    for name in ('vocab_size', 'emb', 'hidden', 'features'):
+    check_sizes(config, ('vocab_size', 'emb', 'hidden', 'features'),
+                config.vocab_size * config.emb + 16 * config.hidden * (config.emb + 2 * config.hidden))
+    if config.features != NUM_FEATURES:
+        raise ModelError(f'the model reads {config.features} world features; law_nav has {NUM_FEATURES}')
+    words = check_vocab(words, config.vocab_size)
+    expected = expected_shapes(tuple(config.to_dict().items()))
+    return config, words, check_weights(blob['state'], expected), meta
+
+
+def check_sizes(config, names, rough):
+    """ModelError unless each size ``names`` of ``config`` is in 1..MAX_SIZE, ``rough`` <= MAX_WEIGHTS.
+
+    ``rough`` is about how many weights one member of that config has.
+    """
+    for name in names:
         value = getattr(config, name)
         if isinstance(value, bool) or not isinstance(value, int) or not 0 < value <= MAX_SIZE:
             raise ModelError(f'malformed config: {name} must be an integer in 1..{MAX_SIZE}, not {value!r}')
-    rough = config.vocab_size * config.emb + 16 * config.hidden * (config.emb + 2 * config.hidden)
     if rough > MAX_WEIGHTS:
         raise ModelError(f'malformed config: sizes for about {rough} weights per member (at most '
                          f'{MAX_WEIGHTS})')
-    if config.features != NUM_FEATURES:
-        raise ModelError(f'the model reads {config.features} world features; law_nav has {NUM_FEATURES}')
+
+
+def check_vocab(words, vocab_size):
+    """``words`` if they are ``vocab_size - 2`` distinct strings besides PAD and UNK, else ModelError."""
     if not isinstance(words, list) or not all(isinstance(w, str) for w in words):
         raise ModelError('malformed vocabulary: it must be a list of words')
-    if len(words) != config.vocab_size - 2 or len(set(words)) != len(words) or {PAD, UNK} & set(words):
+    if len(words) != vocab_size - 2 or len(set(words)) != len(words) or {PAD, UNK} & set(words):
         raise ModelError(f'the vocabulary has {len(words)} words ({len(set(words))} distinct), '
-                         f'the config vocab_size {config.vocab_size} needs {config.vocab_size - 2} '
+                         f'the config vocab_size {vocab_size} needs {vocab_size - 2} '
                          f'distinct words besides {PAD} and {UNK}')
-    return config, words, check_state(blob['state'], config), meta
+    return words
 
 
 @lru_cache(maxsize=8)
@@ -109,9 +130,8 @@ def expected_shapes(config_items):
     return {k: v.shape for k, v in LAW(Config(**dict(config_items)), 1).state_dict().items()}
 
 
-def check_state(stored, config):
-    """The float32 weights of ``stored``, checked against the shapes ``config`` implies."""
-    expected = expected_shapes(tuple(config.to_dict().items()))
+def check_weights(stored, expected):
+    """The float32 weights of ``stored``, checked against ``expected`` {name: shape}."""
     if not isinstance(stored, dict) or set(stored) != set(expected):
         keys = set(stored) if isinstance(stored, dict) else set()
         raise ModelError(f'malformed weights: missing {sorted(set(expected) - keys)[:3]}, '

@@ -7,6 +7,7 @@ COMMANDS = {
     'demo': ('law_nav.demo', 'the sim and the planner over DDS, following one instruction'),
     'bench-planner': ('law_nav.bench_planner', "time the planner's steps and closed loop over DDS"),
     'train': ('law_nav.train', 'train an ensemble on one fold'),
+    'train-speaker': ('law_nav.train_speaker', 'train a speaker P(words | route) on one fold (reranking)'),
     'merge': ('law_nav.merge', 'join ensemble slices trained with train --member-range'),
     'evaluate': ('law_nav.evaluate', 'decode a test set with trained models and score it'),
     'report': ('law_nav.report', 'regenerate docs/RESULTS.md from the shipped models'),

@@ -25,7 +25,7 @@ from dataclasses import replace
 
 import torch
 
-from law_nav import beam_search, corpus, greedy, metrics, progress, train
+from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker, train
 from law_nav.checkpoint import ModelError, load_policy, model_folder
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
@@ -67,10 +67,10 @@ def examples_of(task, name, start='paragraph', heading='convention', segmentatio
     return out
 
 
-def fold_folder(models, name):
+def fold_folder(models, name, files='member-*.pt'):
     """The model folder that decodes map ``name`` (``models`` as ``checkpoint.model_folder`` finds it)."""
     models = model_folder(models)
-    return models if not models.is_dir() or any(models.glob('member-*.pt')) else models / name
+    return models if not models.is_dir() or any(models.glob(files)) else models / name
 
 
 def language_of(policy, folder, lang=None):
@@ -91,10 +91,30 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None):
     return greedy.decode(policy, examples, done=done)
 
 
+def reranked(policy, speakers, name, examples, beam, weight, norm, done):
+    """Beam-decode single sentences and choose by follower and speaker (``law_nav.rerank``).
+
+    ``speakers``: the folder of map ``name``'s speaker (or of per-map folders); ``weight`` 'auto'
+    picks (weight, norm) on the validation sentences of the follower's fold. Return (decoded,
+    {weight, norm, and with 'auto' the validation sweep and its size}).
+    """
+    *spoken, meta = speaker.load(fold_folder(speakers, name, speaker.FILES))
+    rerank.same_fold(policy.meta, meta)
+    choice = {}
+    if weight == 'auto':
+        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, beam)
+        choice = {'validation': table, 'validation_n': n}
+    scored = rerank.score(policy, spoken, examples, beam, done)
+    return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm, **choice}
+
+
 def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None, members=None,
              predictions=None, start='paragraph', heading='convention', segmentation='gold',
-             lang=None):
+             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum'):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
+
+    ``speakers``: rerank the beam's final candidates with the speakers in that folder (single
+    sentences, beam decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation).
 
     ``heading='all'`` runs the four start headings and returns their summaries under 'headings'
     with their mean; the other keys then describe the convention run. ``lang`` None evaluates in the
@@ -102,12 +122,15 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
     """
     if heading == 'all':
         runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
-                            segmentation, lang) for h in corpus.START_HEADINGS}
+                            segmentation, lang, speakers, speaker_weight, speaker_norm)
+                for h in corpus.START_HEADINGS}
         keys = ('accuracy', 'unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
                 for k in keys}
         return {**runs['convention'], 'heading': 'all', 'headings': runs, 'mean_over_headings': mean}
-    results, t0 = [], time.time()
+    if speakers is not None and (task, decode) != ('single', 'beam'):
+        raise ModelError('speaker reranking needs --task single and --decode beam')
+    results, chosen, t0 = [], {}, time.time()
     for name in maps:
         folder = fold_folder(models, name)
         policy = load_policy(folder, members)
@@ -116,8 +139,12 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
         examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)
         with progress.bar(desc=f'{name} {task} {decode}', total=sentences, unit='sentence') as shown:
-            followed = decode_all(policy, [(world, e.start, s) for e, s in examples], decode, beam,
-                                  shown.update)
+            todo = [(world, e.start, s) for e, s in examples]
+            if speakers is None:
+                followed = decode_all(policy, todo, decode, beam, shown.update)
+            else:
+                followed, chosen[name] = reranked(policy, speakers, name, todo, beam, speaker_weight,
+                                                  speaker_norm, shown.update)
         for (e, sentences), (actions, poses) in zip(examples, followed):
             results.append(metrics.result(task, e.id, name, e.goal, poses[-1], e, sentences[0], lang))
             if predictions is not None:
@@ -127,7 +154,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
     return {**metrics.summarize(results), 'task': task, 'decode': decode,
             'beam': beam if decode == 'beam' else 1, 'members': members, 'models': str(models),
             'start': start if task == 'multi' else None, 'heading': heading, 'lang': lang,
-            'segmentation': segmentation if task == 'multi' else None, 'seconds': seconds}
+            'segmentation': segmentation if task == 'multi' else None, 'seconds': seconds,
+            **({'speaker': {'speakers': str(speakers), 'maps': chosen}} if speakers is not None else {})}
 
 
 def member_accuracies(models, maps=train.MAPS, limit=None):
@@ -140,6 +168,19 @@ def member_accuracies(models, maps=train.MAPS, limit=None):
         rows = train.greedy_rows(policy.model, table, data)
         correct, n = correct + (rows == data.goal).sum(1), n + len(data)
     return (correct / n).tolist()
+
+
+def weight(text):
+    """Parse --speaker-weight: a number in [0, 1], or 'auto'."""
+    if text == 'auto':
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1] or 'auto', not {text!r}") from None
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f'expected a number in [0, 1], not {value}')
+    return value
 
 
 def main(argv=None, prog='law-nav evaluate'):
@@ -167,6 +208,15 @@ def main(argv=None, prog='law-nav evaluate'):
                              "paragraph's own text")
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES),
                         help='instruction language (default: the one the models were trained on)')
+    parser.add_argument('--speaker', metavar='DIR',
+                        help='rerank the final beam (single, --decode beam) with the speakers in DIR '
+                             '(law-nav train-speaker; per-map folders like --models; default: none)')
+    parser.add_argument('--speaker-weight', type=weight, default=0.0, metavar='W',
+                        help="choose the route maximising (1 - W) follower + W speaker log-probability; "
+                             "'auto': the best W in 0, 0.1, ..., 0.9 (and norm) on the validation "
+                             "sentences of the follower's fold, printed")
+    parser.add_argument('--speaker-norm', choices=rerank.NORMS, default='sum',
+                        help="the speaker's log-probability as it is, or per word (ignored with auto)")
     parser.add_argument('--predictions',
                         help='write JSON lines {id, map, task, actions, final_pose} (default: none)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
@@ -176,7 +226,8 @@ def main(argv=None, prog='law-nav evaluate'):
     out = open(args.predictions, 'w') if args.predictions else None
     try:
         report = evaluate(args.models, args.task, args.decode, args.beam, args.map or train.MAPS, args.limit,
-                          args.members, out, args.start, args.start_heading, args.segmentation, args.lang)
+                          args.members, out, args.start, args.start_heading, args.segmentation, args.lang,
+                          args.speaker, args.speaker_weight, args.speaker_norm)
     except (ModelError, WorldError) as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
@@ -195,4 +246,9 @@ def main(argv=None, prog='law-nav evaluate'):
         for m, r in report['per_map'].items():
             print(f'  {m}: {100 * r["accuracy"]:.2f} on {r["n"]}')
         print('  within ' + ' '.join(f'{d}: {100 * v:.2f}' for d, v in report['within'].items()))
+        for m, c in report.get('speaker', {}).get('maps', {}).items():
+            print(f'  {m}: speaker weight {c["weight"]} norm {c["norm"]}')
+            for norm, accuracies in c.get('validation', {}).items():
+                print(f'    validation ({c["validation_n"]}) {norm}: ' +
+                      ' '.join(f'{w}: {100 * a:.2f}' for w, a in accuracies.items()))
     return 0

@@ -119,15 +119,34 @@ class Noise(NamedTuple):
     steps: torch.Tensor     # (M, T, 2, B, hidden): E y_t and the deep output, step by step
 
 
-class LAW(nn.Module):
+class Members(nn.Module):
+    """A module whose every weight has a leading member dimension: one member out, M stacked in."""
+
+    def __init__(self, config, members):
+        """Keep the config; the word embeddings (members, vocab_size, emb) are drawn first."""
+        super().__init__()
+        self.config, self.members = config, members
+        self.embed = nn.Parameter(torch.randn(members, config.vocab_size, config.emb) * 0.1)
+
+    def member_state(self, m):
+        """Return member m's weights as a state dict with a member dimension of 1."""
+        return {k: v[m:m + 1].detach().clone() for k, v in self.state_dict().items()}
+
+    @classmethod
+    def stack(cls, config, states):
+        """Build an M-member model from M single-member state dicts."""
+        model = cls(config, members=len(states))
+        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]})
+        return model
+
+
+class LAW(Members):
     """Encoder (eq. 4-6), multi-level aligner (eq. 7-9) and decoder with deep output (eq. 10)."""
 
     def __init__(self, config, members=1):
         """Create ``members`` independently initialised copies of the model."""
-        super().__init__()
+        super().__init__(config, members)
         c, M = config, members
-        self.config, self.members = c, M
-        self.embed = nn.Parameter(torch.randn(M, c.vocab_size, c.emb) * 0.1)
         if c.encoder != 'none':
             self.enc_fwd = LSTMCell(M, c.emb, c.hidden)
         if c.encoder == 'bi':
@@ -248,13 +267,3 @@ class LAW(nn.Module):
             logits.append(q)
         return torch.stack(logits, 2)
 
-    def member_state(self, m):
-        """Return member m's weights as a state dict with a member dimension of 1."""
-        return {k: v[m:m + 1].detach().clone() for k, v in self.state_dict().items()}
-
-    @classmethod
-    def stack(cls, config, states):
-        """Build an M-member model from M single-member state dicts."""
-        model = cls(config, members=len(states))
-        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]})
-        return model

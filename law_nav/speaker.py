@@ -1,0 +1,282 @@
+"""A speaker P(words | route): the route's steps encoded by an LSTM, words decoded with attention.
+
+For pragmatic reranking (Fried, Andreas & Klein, NAACL 2018): the follower's beam proposes routes,
+the speaker says how well each route explains the instruction (``law_nav.rerank``). A route step t
+is the world state y_t at the t-th pose (``law_nav.features``, 78 numbers) and the action a_t taken
+there (one-hot over ``model.ACTIONS``, the last one ``stop``). As ``law_nav.model``, every weight
+has a leading member dimension M; tensors are (M, B, ...). Trained teacher-forced on the follower's
+folds (``train.fold_data``), NLL over the words and an end token, each member keeping its epoch of
+best validation NLL. Files ``speaker-NN.pt`` are read with ``weights_only=True``.
+"""
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from law_nav import checkpoint, train
+from law_nav.features import NUM_FEATURES
+from law_nav.model import ACTIONS, Linear, LSTMCell, Members
+from law_nav.policy import Vocabulary
+from law_nav_sim.world import MIRROR
+
+END = '</s>'                  # the end-of-sentence word, id 2 of a speaker vocabulary
+FORMAT = 'law_nav/speaker-1'
+FILES = 'speaker-*.pt'
+
+
+@dataclass
+class SpeakerConfig:
+    """Speaker sizes."""
+
+    vocab_size: int
+    emb: int = 64                   # word embedding size
+    hidden: int = 100               # route encoder and word decoder LSTM size
+    features: int = NUM_FEATURES    # world-state size (y_t)
+    dropout: float = 0.3
+
+    def to_dict(self):
+        """The config as a plain dict (for files)."""
+        return asdict(self)
+
+
+def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False):
+    """The follower's fold (``train.fold_data``): (train, validation minus copies of train sentences).
+
+    ``limit`` keeps the first N of each part; ``mirror`` adds the training sentences' mirror images.
+    """
+    train_set, valid_set = (part[:limit] for part in train.fold_data(protocol, held_out, seed, lang=lang))
+    valid_set = train.without_copies_of(valid_set, train_set)
+    return (train.with_mirror_images(train_set) if mirror else train_set), valid_set
+
+
+def vocabulary(examples, min_count=2):
+    """Words seen ``min_count`` times in the (unmirrored) training sentences, after ``END``.
+
+    Rarer words become ``<unk>``, so the speaker learns to predict ``<unk>`` (unseen test words).
+    """
+    built = Vocabulary.build((e.tokens for e in examples if not e.map.endswith(MIRROR)), min_count)
+    return Vocabulary([END] + built.words[2:])
+
+
+class Speaker(Members):
+    """Route encoder (LSTM over [y_t; a_t]) and word decoder (LSTM, attention over the steps)."""
+
+    def __init__(self, config, members=1):
+        """Create ``members`` independently initialised speakers."""
+        super().__init__(config, members)
+        c, M = config, members
+        self.enc = LSTMCell(M, c.features + len(ACTIONS), c.hidden)
+        self.dec = LSTMCell(M, c.emb, c.hidden)
+        self.W = Linear(M, c.hidden, c.hidden, bias=False)
+        self.Ls = Linear(M, c.hidden, c.hidden, bias=False)
+        self.Lz = Linear(M, c.hidden, c.hidden)
+        self.L0 = Linear(M, c.hidden, c.vocab_size)
+        self.drop = nn.Dropout(c.dropout)
+
+    def encode(self, features, actions, steps):
+        """Route annotations h_t (M, B, T, hidden), their mask, and the last real step's (h, c)."""
+        M, B, T, _ = features.shape
+        real = torch.arange(T) < steps[..., None]                                   # (M, B, T)
+        u = torch.cat([features, F.one_hot(actions.clamp(min=0), len(ACTIONS)) * real[..., None]], -1)
+        h = c = features.new_zeros(M, B, self.config.hidden)
+        hs, cs = [], []
+        for t in range(T):
+            h, c = self.enc(self.drop(u[:, :, t]), (h, c))              # h_t = LSTM([y_t; a_t], h_t-1)
+            hs.append(h)
+            cs.append(c)
+        last = (steps - 1).clamp(min=0)[:, :, None, None].expand(M, B, 1, self.config.hidden)
+        hs, cs = torch.stack(hs, 2), torch.stack(cs, 2)
+        return hs, real, (hs.gather(2, last)[:, :, 0], cs.gather(2, last)[:, :, 0])
+
+    def forward(self, features, actions, steps, words):
+        """Next-word log-probabilities (M, B, N, V) after each prefix of ``words`` (M, B, N).
+
+        ``words[..., 0]`` is the start symbol (id 0); padding past the end is ignored by callers.
+        """
+        h, real, state = self.encode(features, actions, steps)
+        x = self.drop(self.embed[torch.arange(self.members)[:, None, None], words])   # w_i-1: (M, B, N, emb)
+        s = []
+        for i in range(words.shape[2]):
+            state = self.dec(x[:, :, i], state)                         # s_i = LSTM(w_i-1, s_i-1)
+            s.append(state[0])
+        s = torch.stack(s, 2)                                           # (M, B, N, hidden)
+        beta = torch.einsum('mbnh,mbth->mbnt', self.W(s), h)            # beta_it = (W s_i) . h_t
+        alpha = torch.softmax(beta.masked_fill(~real[:, :, None], -1e9), -1)   # alpha_it over steps t
+        z = torch.einsum('mbnt,mbth->mbnh', alpha, h)                   # z_i = sum_t alpha_it h_t
+        logits = self.L0(self.drop(torch.tanh(self.Ls(s) + self.Lz(z))))   # q_i = L0 tanh(Ls s_i + Lz z_i)
+        return torch.log_softmax(logits.masked_fill(torch.arange(logits.shape[-1]) == 0, -1e9), -1)
+
+
+def teacher_forced(tokens, lengths):
+    """Decoder inputs (start symbol, then the words) and targets (the words, then ``END``; -1 after)."""
+    N = tokens.shape[-1]
+    pos = torch.arange(N + 1)
+    padded = torch.cat([tokens, torch.zeros_like(tokens[..., :1])], -1)
+    targets = torch.where(pos < lengths[..., None], padded, -1)
+    targets = torch.where(pos == lengths[..., None], 2, targets)                    # END is id 2
+    return torch.cat([torch.zeros_like(tokens[..., :1]), tokens], -1), targets
+
+
+def word_logp(model, features, actions, tokens, lengths):
+    """Per-member log P(words, END | route) of each sentence (M, B): the sum over its words."""
+    words, targets = teacher_forced(tokens, lengths)
+    logp = model(features, actions, (actions >= 0).sum(-1), words)
+    return logp.gather(-1, targets.clamp(min=0)[..., None])[..., 0].mul(targets >= 0).sum(-1)
+
+
+def nll_per_member(model, table, tokens, lengths, rows, actions):
+    """Mean NLL per word (the end token included) of a batch, one value per member (M,)."""
+    return -word_logp(model, table.features[rows], actions, tokens, lengths).sum(1) / (lengths + 1).sum(1)
+
+
+def valid_nll(model, table, data, batch=64):
+    """Each member's NLL per word on all of ``data`` (M,), in eval mode."""
+    model.eval()
+    total = torch.zeros(model.members)
+    with torch.inference_mode():
+        for start in range(0, len(data), batch):
+            index = torch.arange(start, min(start + batch, len(data))).expand(model.members, -1)
+            tokens, lengths, rows, actions = data.batch(index)
+            total -= word_logp(model, table.features[rows], actions, tokens, lengths).sum(1)
+    model.train()
+    return total / (data.lengths + 1).sum()
+
+
+def fit(train_set, valid_set, config, members=2, epochs=30, batch=16, lr=1e-3, seed=0,
+          patience=3, log=None, quiet=False):
+    """Train teacher-forced; return (speaker holding each member's best epoch, vocabulary, meta).
+
+    Each member keeps the epoch of its lowest validation NLL; training ends after ``epochs`` or
+    once no member has improved for ``patience`` epochs.
+    """
+    vocab = vocabulary(train_set)
+    config = SpeakerConfig(**{**config, 'vocab_size': len(vocab)})
+    table = train.Table()
+    data, valid = train.Data(train_set, vocab, table), train.Data(valid_set, vocab, table)
+    gens = [torch.Generator().manual_seed(train.member_seed(seed, m)) for m in range(members)]
+    torch.manual_seed(seed)
+    model = Speaker(config, members).train()
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    best, since = [float('inf')] * members, 0
+    best_state = {k: v.clone() for k, v in model.state_dict().items()}
+    meta = [{} for _ in range(members)]
+    for epoch in range(1, epochs + 1):
+        t0, total = time.time(), 0.0
+        batches = data.bucketed(gens, batch)
+        for index in batches:
+            tokens, lengths, rows, actions = data.batch(index)
+            opt.zero_grad()
+            loss = nll_per_member(model, table, tokens, lengths, rows, actions).sum()
+            loss.backward()
+            opt.step()
+            total += loss.item() / members
+        nll = valid_nll(model, table, valid).tolist()
+        since += 1
+        for m, v in enumerate(nll):
+            if v < best[m]:
+                best[m], since = v, 0
+                state = model.state_dict()
+                for k in best_state:
+                    best_state[k][m] = state[k][m]
+                meta[m] = {'epoch': epoch, 'valid_nll': v, 'member': m}
+        record = {'epoch': epoch, 'loss': total / len(batches), 'valid_nll_members': nll,
+                  'seconds': time.time() - t0}
+        if log is not None:
+            log.write(json.dumps(record) + '\n')
+            log.flush()
+        if not quiet:
+            print(f'epoch {epoch} loss {record["loss"]:.4f} valid nll {sum(nll) / members:.4f} '
+                  f'({record["seconds"]:.1f}s)', flush=True)
+        if since >= patience:
+            break
+    model.load_state_dict(best_state)
+    return model.eval(), vocab, meta
+
+
+def save(path, model, m, vocab, meta=None):
+    """Write member ``m`` of ``model`` to ``path`` (weight matrices in int8, as follower files)."""
+    state = {k: checkpoint.quantize(v) if v.numel() >= checkpoint.SMALL else v.half()
+             for k, v in model.member_state(m).items()}
+    torch.save({'format': FORMAT, 'config': model.config.to_dict(), 'vocab': vocab.words[2:],
+                'state': state, 'meta': dict(meta or {})}, path)
+
+
+def load_file(path):
+    """Read one speaker file (untrusted, ``weights_only=True``); return (config, words, state, meta)."""
+    blob = checkpoint.read_blob(path, FORMAT)
+    try:
+        if not all(isinstance(blob.get(k), dict) for k in ('config', 'meta')):
+            raise checkpoint.ModelError('malformed speaker file: config and meta must be dicts')
+        try:
+            config = SpeakerConfig(**blob['config'])
+        except TypeError as e:
+            raise checkpoint.ModelError(f'malformed config ({e})') from None
+        checkpoint.check_sizes(config, ('vocab_size', 'emb', 'hidden', 'features'),
+                               config.vocab_size * (config.emb + config.hidden) + 8 * config.hidden ** 2)
+        if config.features != NUM_FEATURES:
+            raise checkpoint.ModelError(f'the speaker reads {config.features} world features; '
+                                        f'law_nav has {NUM_FEATURES}')
+        words = checkpoint.check_vocab(blob.get('vocab'), config.vocab_size)
+        expected = {k: v.shape for k, v in Speaker(config, 1).state_dict().items()}
+        return config, words, checkpoint.check_weights(blob.get('state'), expected), blob['meta']
+    except checkpoint.ModelError as e:
+        raise checkpoint.ModelError(f'{path}: {e}') from None
+
+
+def load(folder):
+    """Every ``speaker-*.pt`` in ``folder`` as one M-member Speaker: (speaker, vocabulary, meta)."""
+    files = sorted(checkpoint.model_folder(folder).glob(FILES))
+    if not files:
+        raise checkpoint.ModelError(f'no {FILES} speaker files in {folder}')
+    members = [load_file(f) for f in files]
+    config, words = members[0][:2]
+    if any(m[0] != config or m[1] != words for m in members):
+        raise checkpoint.ModelError(f'{folder}: speaker members differ in config or vocabulary')
+    return Speaker.stack(config, [m[2] for m in members]).eval(), Vocabulary(words), members[0][3]
+
+
+@torch.inference_mode()
+def route_logp(model, vocab, features, routes, sentences, batch=256):
+    """The ensemble's log P(words | route) of each (route, sentence) pair (a list of floats).
+
+    ``routes``: (feature rows, action names ending in ``stop``) with rows into ``features`` (R, 78);
+    the members' next-word distributions are averaged (log of their mean), so each is a proper
+    distribution over the vocabulary.
+    """
+    out = []
+    for start in range(0, len(routes), batch):
+        part = range(start, min(start + batch, len(routes)))
+        T = max(len(routes[i][0]) for i in part)
+        rows = torch.tensor([routes[i][0] + [0] * (T - len(routes[i][0])) for i in part])
+        acts = torch.tensor([[ACTIONS.index(a) for a in routes[i][1]] + [-1] * (T - len(routes[i][1]))
+                             for i in part])
+        ids = [vocab.ids(sentences[i]) for i in part]
+        N = max(map(len, ids))
+        tokens = torch.tensor([i + [0] * (N - len(i)) for i in ids])
+        lengths = torch.tensor([len(i) for i in ids])
+        out += ensemble_logp(model, features[rows], acts, tokens, lengths).tolist()
+    return out
+
+
+def ensemble_logp(model, features, actions, tokens, lengths):
+    """The log P(words, END | route) (B,) under the members' averaged next-word distributions."""
+    M = model.members
+    words, targets = teacher_forced(tokens, lengths)
+    steps = (actions >= 0).sum(-1)
+    logp = model(features.expand(M, -1, -1, -1), actions.expand(M, -1, -1), steps.expand(M, -1),
+                 words.expand(M, -1, -1))
+    mean = torch.logsumexp(logp, 0) - torch.log(torch.tensor(float(M)))          # log mean_m P_m(w | ...)
+    return mean.gather(-1, targets.clamp(min=0)[..., None])[..., 0].mul(targets >= 0).sum(-1)
+
+
+def write_fold(out, model, vocab, meta, fold):
+    """Write ``speaker-NN.pt`` files and the fold file into folder ``out``."""
+    out = Path(out)
+    for m in range(model.members):
+        save(out / f'speaker-{m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
+    (out / train.FOLD_FILE).write_text(json.dumps({**fold, 'members': meta}, indent=1) + '\n')
+

@@ -1,0 +1,155 @@
+"""The speaker P(words | route) and pragmatic reranking of the follower's beam.
+
+Tiny followers and speakers are trained by the real training code (``law-nav train``,
+``law-nav train-speaker``) on a few examples of fold l.
+"""
+import json
+
+import pytest
+import torch
+from conftest import needs_corpus
+
+from law_nav import beam_search, cli, corpus, evaluate, rerank, speaker, train
+from law_nav.checkpoint import ModelError, load_policy, save_member
+from law_nav.greedy import worlds_table
+
+FOLD = ['--protocol', 'vdev', '--held-out', 'l', '--limit', '60', '--hidden', '8', '--emb', '8',
+        '--members', '2', '--quiet']
+
+
+@pytest.fixture(scope='module')
+def trained(tmp_path_factory):
+    """(follower folder, speaker folder) of fold l, trained on 60 examples."""
+    root = tmp_path_factory.mktemp('speaker')
+    assert cli.main(['train', *FOLD, '--epochs', '1', '--out', str(root / 'follower')]) == 0
+    assert cli.main(['train-speaker', *FOLD, '--epochs', '4', '--patience', '1',
+                     '--out', str(root / 'speaker')]) == 0
+    return root / 'follower', root / 'speaker'
+
+
+def sentences(n=12):
+    """Single-sentence examples (world, start, [tokens]) of map l, and their corpus examples."""
+    found = [e for e, _ in evaluate.examples_of('single', 'l')[:n]]
+    return [(corpus.world('l'), e.start, [e.tokens]) for e in found], found
+
+
+@needs_corpus
+def test_training_keeps_each_members_best_validation_epoch_and_stops_on_patience(trained):
+    _, folder = trained
+    log = [json.loads(line) for line in open(folder / 'train.jsonl')]
+    fold = json.loads((folder / 'fold.json').read_text())
+    nll = torch.tensor([r['valid_nll_members'] for r in log])
+    epochs = [m['epoch'] for m in fold['members']]
+    assert epochs == (nll.argmin(0) + 1).tolist()
+    assert len(log) == min(4, max(epochs) + 1)              # --patience 1
+    assert fold['train'] == 2 * 60 and fold['validation'] <= 60   # mirror images; minus copies
+
+
+@needs_corpus
+def test_a_speaker_file_round_trips_and_foreign_files_are_refused(trained, tmp_path):
+    _, folder = trained
+    model, vocab, meta = speaker.load(folder)
+    assert (model.members, meta['held_out'], vocab.words[2]) == (2, 'l', speaker.END)
+    speaker.save(tmp_path / 'speaker-00.pt', model, 1, vocab, meta)
+    again, vocab2, _ = speaker.load(tmp_path)
+    assert vocab2.words == vocab.words
+    for k, v in again.state_dict().items():     # member 1 saved again: one int8 step at most
+        w = model.state_dict()[k][1:2]
+        step = w.abs().amax(-2, keepdim=True) / 127 if w.dim() > 2 else w.abs().max() / 127
+        assert ((v - w).abs() <= step + 1e-3).all(), k
+    follower = load_policy(trained[0])
+    save_member(tmp_path / 'speaker-01.pt', follower.model, 0, follower.vocab)
+    with pytest.raises(ModelError, match='expected format law_nav/speaker-1'):
+        speaker.load(tmp_path)
+    (tmp_path / 'speaker-01.pt').write_bytes(b'not a checkpoint')
+    with pytest.raises(ModelError, match='not a law_nav model file'):
+        speaker.load(tmp_path)
+
+
+@needs_corpus
+def test_the_speaker_score_is_a_proper_log_probability_of_the_sentence(trained):
+    model, vocab, _ = speaker.load(trained[1])
+    examples, found = sentences(6)
+    table = train.Table()
+    data = train.Data(found, vocab, table)
+    index = torch.arange(len(found)).expand(model.members, -1)
+    tokens, lengths, rows, actions = data.batch(index)
+    words, targets = speaker.teacher_forced(tokens, lengths)
+    with torch.inference_mode():
+        logp = model(table.features[rows], actions, (actions >= 0).sum(-1), words)    # (M, B, N, V)
+        mean = logp.exp().mean(0)                                                    # the ensemble's
+        assert torch.allclose(mean.sum(-1), torch.ones(mean.shape[:-1]), atol=1e-5)  # sums to 1
+        assert (mean[..., 0] < 1e-30).all()                                          # never <pad>
+        later = words.clone()
+        later[..., 3:] = 2                                                           # other later words
+        causal = model(table.features[rows], actions, (actions >= 0).sum(-1), later)
+        assert torch.allclose(causal[..., :3, :], logp[..., :3, :], atol=1e-6)
+    gold = mean.log().gather(-1, targets.clamp(min=0)[0, ..., None])[..., 0]
+    gold = torch.where(targets[0] >= 0, gold, 0.0)                                  # the words and END
+    routes = [([table.index(e.map, p) for p in e.path], e.actions) for e in found]
+    got = speaker.route_logp(model, vocab, table.features, routes, [e.tokens for e in found])
+    assert torch.allclose(torch.tensor(got), gold.sum(-1), atol=1e-4)
+    assert all(g < 0 for g in got)
+
+
+@needs_corpus
+def test_weight_zero_is_the_beam_and_weight_one_the_speakers_best(trained):
+    policy, (model, vocab, _) = load_policy(trained[0]), speaker.load(trained[1])
+    examples, _ = sentences(20)
+    scored = rerank.score(policy, (model, vocab), examples, beam=4)
+    assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=4)
+    assert rerank.chosen(scored, 0.0, 'word') == beam_search.decode(policy, examples, beam=4)
+    assert any(len(s.hypotheses) > 1 for s in scored)
+    for s, (_, poses) in zip(scored, rerank.chosen(scored, 1.0)):
+        i = next(i for i, h in enumerate(s.hypotheses) if h.poses == poses)
+        assert s.speaker[i] == max(s.speaker)
+    table = worlds_table(examples)
+    s, (world, _, [tokens]) = scored[0], examples[0]
+    alone = speaker.route_logp(model, vocab, table.features,
+                               [([table.index(world, p) for p in h.poses], h.actions + ['stop'])
+                                for h in s.hypotheses], [tokens] * len(s.hypotheses))
+    assert torch.allclose(torch.tensor(alone), torch.tensor(s.speaker), atol=1e-4)   # batching
+
+
+@needs_corpus
+def test_evaluate_with_speaker_weight_zero_predicts_exactly_the_beam(trained, tmp_path):
+    follower, spoken = trained
+    common = ['evaluate', '--models', str(follower), '--map', 'l', '--limit', '25', '--decode', 'beam',
+              '--beam', '4', '--json']
+    assert cli.main([*common, '--predictions', str(tmp_path / 'beam.jsonl')]) == 0
+    assert cli.main([*common, '--speaker', str(spoken), '--speaker-weight', '0',
+                     '--predictions', str(tmp_path / 'w0.jsonl')]) == 0
+    assert (tmp_path / 'beam.jsonl').read_text() == (tmp_path / 'w0.jsonl').read_text()
+
+
+@needs_corpus
+def test_auto_weight_sweeps_the_folds_validation_sentences_never_the_test_map(trained, capsys):
+    follower, spoken = trained
+    report = evaluate.evaluate(str(follower), 'single', 'beam', 3, ('l',), 10, speakers=str(spoken),
+                               speaker_weight='auto')
+    choice = report['speaker']['maps']['l']
+    valid = rerank.validation(load_policy(follower).meta)
+    assert choice['validation_n'] == len(valid) > 0 and {e.map for e in valid} <= {'grid', 'jelly'}
+    assert set(choice['validation']) == set(rerank.NORMS)
+    assert all(list(t) == list(rerank.WEIGHTS) for t in choice['validation'].values())
+    best = max(a for t in choice['validation'].values() for a in t.values())
+    assert choice['validation'][choice['norm']][choice['weight']] == best
+    plain = beam_search.decode(load_policy(follower), [(corpus.world(e.map), e.start, [e.tokens])
+                                                       for e in valid], beam=3)
+    at_zero = sum(tuple(p[-1]) == tuple(e.goal) for (_, p), e in zip(plain, valid)) / len(valid)
+    assert choice['validation']['sum'][0.0] == pytest.approx(at_zero)
+
+
+@needs_corpus
+def test_a_speaker_of_another_fold_or_task_is_refused(trained, tmp_path, capsys):
+    follower, spoken = trained
+    model, vocab, meta = speaker.load(spoken)
+    speaker.save(tmp_path / 'speaker-00.pt', model, 0, vocab, {**meta, 'held_out': 'grid'})
+    base = ['evaluate', '--models', str(follower), '--map', 'l', '--limit', '3', '--decode', 'beam']
+    assert cli.main([*base, '--speaker', str(tmp_path)]) == 1
+    assert 'the speaker was trained on fold' in capsys.readouterr().err
+    assert cli.main([*base, '--task', 'multi', '--speaker', str(spoken)]) == 1
+    assert 'needs --task single and --decode beam' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main([*base, '--speaker', str(spoken), '--speaker-weight', '1.5'])
+    assert 'expected a number in [0, 1]' in capsys.readouterr().err
