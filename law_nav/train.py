@@ -23,7 +23,7 @@ import torch.nn.functional as F
 
 from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
-from law_nav.checkpoint import save_member
+from law_nav.checkpoint import load_member, save_member
 from law_nav.greedy import MAX_STEPS
 from law_nav.model import ACTIONS, LAW, Config, Noise
 from law_nav.options import HelpFormatter
@@ -221,25 +221,38 @@ def initial_member(config, seed):
 
 
 def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
-          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0):
+          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0, start=None):
     """Train; return (model holding each member's best epoch, vocabulary, per-member meta).
 
     The members are numbers ``first`` ... ``first + members - 1`` of the ensemble. Each draws its
     random numbers from its own seed (``member_seed``) and its updates do not depend on the others,
     so an ensemble trained in slices (``--member-range``) matches one run, up to float rounding.
+    ``start`` = (config, words, member states) of trained members to go on from (``--init-from``):
+    they must have this fold's vocabulary; epoch 0 (the start itself) is then a candidate too, and
+    each member's meta keeps its ``start_valid_accuracy``.
     """
     ids = range(first, first + members)
     gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in ids]
     vocab = Vocabulary.build(e.tokens for e in train_set)
     config = Config(**{**config, 'vocab_size': len(vocab)})
+    if start is not None and (start[0] != config or start[1] != vocab.words[2:]):
+        raise ValueError('--init-from: the members were trained with another config or vocabulary '
+                         'than this fold and these options give')
     table = Table()
     data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
-    model = LAW.stack(config, [initial_member(config, member_seed(seed, m)) for m in ids]).train()
+    states = start[2] if start else [initial_member(config, member_seed(seed, m)) for m in ids]
+    model = LAW.stack(config, states).train()
     torch.manual_seed(seed)
     opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
     best = [-1.0] * members
     best_state = {k: v.clone() for k, v in model.state_dict().items()}
     meta = [{} for _ in range(members)]
+    if start:                                               # epoch 0: the members as given
+        best = accuracy_per_member(model, table, valid, members).tolist()
+        meta = [{'epoch': 0, 'valid_accuracy': a, 'member': first + m} for m, a in enumerate(best)]
+        if progress:
+            progress_bar.write(f'epoch 0 valid {sum(best) / members:.4f}')
+    started = [dict(m) for m in meta]
     for epoch in range(1, epochs + 1):
         t0, total, per_member = time.time(), 0.0, torch.zeros(members)
         batches = data.bucketed(gens, batch)
@@ -278,6 +291,8 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
             log.write(json.dumps(record) + '\n')
             log.flush()
     model.load_state_dict(best_state)
+    if start:
+        meta = [{**m, 'start_valid_accuracy': s['valid_accuracy']} for m, s in zip(meta, started)]
     return model, vocab, meta
 
 
@@ -290,6 +305,14 @@ def member_range(text):
     if not 0 <= first < last:
         raise argparse.ArgumentTypeError(f'expected 0 <= A < B, not {text!r}')
     return first, last
+
+
+def members_of(folder, first, last):
+    """(config, words, states) of members ``first`` ... ``last - 1`` in ``folder`` (--init-from)."""
+    loaded = [load_member(Path(folder) / f'member-{m:02d}.pt') for m in range(first, last)]
+    if any(c != loaded[0][0] or w != loaded[0][1] for c, w, _, _ in loaded):
+        raise ValueError(f'--init-from {folder}: its members disagree in config or vocabulary')
+    return loaded[0][0], loaded[0][1], [state for _, _, state, _ in loaded]
 
 
 def options(prog='law-nav train'):
@@ -331,6 +354,10 @@ def options(prog='law-nav train'):
     parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
                         help='also train on the mirror images of the training maps and sentences '
                              '(left <-> right); the shipped default models used --no-mirror')
+    parser.add_argument('--init-from', metavar='DIR',
+                        help='go on training the members in DIR (member-NN.pt of the same fold, '
+                             'vocabulary and model options) instead of fresh weights; epoch 0 is '
+                             'the start (default: fresh weights)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the split, shuffles and init')
     parser.add_argument('--limit', type=int,
                         help='use only the first N train/validation examples (default: all)')
@@ -358,16 +385,17 @@ def main(argv=None, prog='law-nav train'):
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
               'head': args.head}
+    first, last = args.member_range or (0, args.members)
+    start = members_of(args.init_from, first, last) if args.init_from else None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob('member-*.pt'):
         old.unlink()
-    first, last = args.member_range or (0, args.members)
     t0 = time.time()
     with open(out / 'train.jsonl', 'w') as log:
         model, vocab, meta = train(train_set, valid_set, config, last - first, args.epochs, args.batch,
                                    args.lr, args.weight_decay, args.unk_rate, args.seed, log,
-                                   not args.quiet, args.loss_per, first)
+                                   not args.quiet, args.loss_per, first, start)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'lang': args.lang,
             'train': len(train_set), 'validation': len(valid_set), 'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}
