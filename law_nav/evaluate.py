@@ -91,12 +91,13 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None):
     return greedy.decode(policy, examples, done=done)
 
 
-def reranked(policy, speakers, name, examples, beam, weight, norm, done):
+def reranked(policy, speakers, name, examples, goals, beam, weight, norm, done):
     """Beam-decode single sentences and choose by follower and speaker (``law_nav.rerank``).
 
     ``speakers``: the folder of map ``name``'s speaker (or of per-map folders); ``weight`` 'auto'
     picks (weight, norm) on the validation sentences of the follower's fold. Return (decoded,
-    {weight, norm, and with 'auto' the validation sweep and its size}).
+    {weight, norm, the beam's own accuracy on ``goals`` (weight 0), and with 'auto' the
+    validation sweep and its size}).
     """
     *spoken, meta = speaker.load(fold_folder(speakers, name, speaker.FILES))
     rerank.same_fold(policy.meta, meta)
@@ -105,7 +106,9 @@ def reranked(policy, speakers, name, examples, beam, weight, norm, done):
         table, (weight, norm), n = rerank.validation_sweep(policy, spoken, beam)
         choice = {'validation': table, 'validation_n': n}
     scored = rerank.score(policy, spoken, examples, beam, done)
-    return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm, **choice}
+    beam_only = rerank.sweep(scored, goals, (0.0,), ('sum',))[0]['sum'][0.0]
+    return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm,
+                                                 'beam_accuracy': beam_only, **choice}
 
 
 def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None, members=None,
@@ -143,8 +146,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
             if speakers is None:
                 followed = decode_all(policy, todo, decode, beam, shown.update)
             else:
-                followed, chosen[name] = reranked(policy, speakers, name, todo, beam, speaker_weight,
-                                                  speaker_norm, shown.update)
+                followed, chosen[name] = reranked(policy, speakers, name, todo, [e.goal for e, _ in examples],
+                                                  beam, speaker_weight, speaker_norm, shown.update)
         for (e, sentences), (actions, poses) in zip(examples, followed):
             results.append(metrics.result(task, e.id, name, e.goal, poses[-1], e, sentences[0], lang))
             if predictions is not None:
@@ -247,7 +250,8 @@ def main(argv=None, prog='law-nav evaluate'):
             print(f'  {m}: {100 * r["accuracy"]:.2f} on {r["n"]}')
         print('  within ' + ' '.join(f'{d}: {100 * v:.2f}' for d, v in report['within'].items()))
         for m, c in report.get('speaker', {}).get('maps', {}).items():
-            print(f'  {m}: speaker weight {c["weight"]} norm {c["norm"]}')
+            print(f'  {m}: speaker weight {c["weight"]} norm {c["norm"]} (weight 0, the beam alone: '
+                  f'{100 * c["beam_accuracy"]:.2f})')
             for norm, accuracies in c.get('validation', {}).items():
                 print(f'    validation ({c["validation_n"]}) {norm}: ' +
                       ' '.join(f'{w}: {100 * a:.2f}' for w, a in accuracies.items()))

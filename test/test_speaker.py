@@ -112,7 +112,7 @@ def test_weight_zero_is_the_beam_and_weight_one_the_speakers_best(trained):
 
 
 @needs_corpus
-def test_evaluate_with_speaker_weight_zero_predicts_exactly_the_beam(trained, tmp_path):
+def test_evaluate_with_speaker_weight_zero_predicts_exactly_the_beam(trained, tmp_path, capsys):
     follower, spoken = trained
     common = ['evaluate', '--models', str(follower), '--map', 'l', '--limit', '25', '--decode', 'beam',
               '--beam', '4', '--json']
@@ -120,6 +120,13 @@ def test_evaluate_with_speaker_weight_zero_predicts_exactly_the_beam(trained, tm
     assert cli.main([*common, '--speaker', str(spoken), '--speaker-weight', '0',
                      '--predictions', str(tmp_path / 'w0.jsonl')]) == 0
     assert (tmp_path / 'beam.jsonl').read_text() == (tmp_path / 'w0.jsonl').read_text()
+    capsys.readouterr()
+    assert cli.main([*common, '--speaker', str(spoken), '--speaker-weight', '0.5']) == 0
+    report = json.loads(capsys.readouterr().out.splitlines()[-1])
+    beam = [json.loads(line)['final_pose'] for line in open(tmp_path / 'beam.jsonl')]
+    goals = [e.goal for e in sentences(25)[1]]
+    alone = sum(list(g) == p for g, p in zip(goals, beam)) / 25
+    assert report['speaker']['maps']['l']['beam_accuracy'] == pytest.approx(alone)
 
 
 @needs_corpus
