@@ -1,10 +1,18 @@
 """One ``main`` for every law_nav node: spin until Ctrl-C or SIGTERM, then shut down cleanly."""
+import faulthandler
+import signal
 import sys
 import textwrap
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+# The longest a spin step waits for work. rclpy's signal handler wakes the executor and shuts the
+# context down from another thread, in that order: a wait that starts in between is woken by
+# nothing but the node's own work (none in an idle recorder: measured, 1 hang in 60 SIGINTs), so
+# every wait ends after this long and the loop sees the context is gone.
+WAKE = 0.5   # seconds
 
 
 def wants_help(args=None):
@@ -43,6 +51,7 @@ def run_node(make_node, prog, errors=(), args=None, about='', parameters=None):
     if wants_help(args):
         print(node_help(prog, about, parameters() if callable(parameters) else parameters or {}))
         return 0
+    faulthandler.register(signal.SIGUSR1, all_threads=True)   # kill -USR1: where is it stuck?
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -50,14 +59,34 @@ def run_node(make_node, prog, errors=(), args=None, about='', parameters=None):
         print(f'{prog}: {e}', file=sys.stderr)
         rclpy.try_shutdown()
         return 1
+    except KeyboardInterrupt:     # Ctrl-C while the node was being built (a model loading)
+        rclpy.try_shutdown()
+        return 0
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:              # a signal between two spin steps invalidates the context
-        if rclpy.ok():
-            raise
+        spin(node)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin(node):
+    """Run ``node``'s callbacks until its context is shut down (Ctrl-C, SIGTERM), without a traceback.
+
+    Unlike ``rclpy.spin``, no wait outlasts ``WAKE`` seconds, so a shutdown that wakes nothing
+    (rclpy's signal handler, see ``WAKE``) still ends the spin.
+    """
+    executor = None
+    try:
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+        while node.context.ok():
+            executor.spin_once(timeout_sec=WAKE)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RCLError:              # a signal between two spin steps invalidates the context
+        if node.context.ok():
+            raise
+    finally:
+        if executor is not None:
+            executor.shutdown(0)

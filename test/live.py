@@ -3,6 +3,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from contextlib import contextmanager
 
 from conftest import REPO
@@ -31,6 +32,8 @@ class SimProcess:
         try:
             return self.proc.wait(timeout=STOP_TIMEOUT)
         except subprocess.TimeoutExpired:
+            self.proc.send_signal(signal.SIGUSR1)   # run_node: every thread's stack to the log
+            time.sleep(2)
             self.proc.kill()
             return self.proc.wait()
 

@@ -1,0 +1,66 @@
+"""Nodes end on Ctrl-C and SIGTERM whenever the signal comes, and spin() outlasts no shutdown."""
+import random
+import signal
+import threading
+import time
+
+import pytest
+import rclpy
+from live import SIM, STOP_TIMEOUT, sim_process
+from planner_graph import PLANNER
+from planner_models import walker
+from test_bag_recorder import RECORDER
+
+from law_nav_sim import node_main
+
+
+def test_spin_ends_on_a_shutdown_that_wakes_nothing():
+    """rclpy's signal handler shuts the context down without waking the executor (it wakes it
+    just before): with rclpy.spin an idle node then waits for ever; node_main.spin returns."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('idle', context=context)   # no timer, no subscription: no work at all
+    spinning = threading.Thread(target=node_main.spin, args=(node,), daemon=True)
+    spinning.start()
+    time.sleep(2 * node_main.WAKE)   # the executor is waiting
+    with context.handle:
+        context.handle.shutdown()     # as the signal handler does: no on_shutdown callback runs
+    spinning.join(10 * node_main.WAKE)
+    alive = spinning.is_alive()
+    node.destroy_node()
+    context.try_shutdown()
+    assert not alive
+
+
+def ready(process, line, timeout=120):
+    deadline = time.monotonic() + timeout
+    while line not in process.output():
+        assert process.proc.poll() is None, process.output()
+        assert time.monotonic() < deadline, process.output()
+        time.sleep(0.05)
+
+
+ROUNDS = {'recorder': 10, 'sim': 4, 'planner': 2}
+
+
+@pytest.mark.parametrize('kind', ROUNDS)
+def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
+    """N rounds: start the node, wait for its ready line, then 0-1 s, send SIGINT or SIGTERM; it
+    exits 0 within STOP_TIMEOUT (measured before the fix: an idle recorder hung once in 60)."""
+    rng = random.Random(kind)
+    command, params, line = {
+        'recorder': (RECORDER, ['storage:=sqlite3'], 'recording'),
+        'sim': (SIM, [], 'ready'),
+        'planner': (PLANNER, [f'model:={walker()}'], 'ready')}[kind]
+    for i in range(ROUNDS[kind]):
+        extra = [f'bag:={tmp_path / str(i)}'] if kind == 'recorder' else []
+        with sim_process(*params, *extra, command=command) as node:
+            ready(node, line)
+            time.sleep(rng.uniform(0, 1))
+            sig = rng.choice([signal.SIGINT, signal.SIGTERM])
+            started = time.monotonic()
+            status = node.interrupt(sig)
+            took = time.monotonic() - started
+            assert status == 0 and took < STOP_TIMEOUT, \
+                f'round {i}: {sig.name} -> {status} after {took:.1f} s\n{node.output()[-3000:]}'
+            assert 'Traceback' not in node.output(), node.output()[-3000:]
