@@ -62,6 +62,10 @@ def run_node(make_node, prog, errors=(), args=None, about='', parameters=None):
     except KeyboardInterrupt:     # Ctrl-C while the node was being built (a model loading)
         rclpy.try_shutdown()
         return 0
+    except RCLError:              # a signal shut the context down while the node was built
+        if rclpy.ok():
+            raise
+        return 0
     try:
         spin(node)
     finally:

@@ -46,7 +46,8 @@ ROUNDS = {'recorder': 10, 'sim': 4, 'planner': 2}
 @pytest.mark.parametrize('kind', ROUNDS)
 def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
     """N rounds: start the node, wait for its ready line, then 0-1 s, send SIGINT or SIGTERM; it
-    exits 0 within STOP_TIMEOUT (measured before the fix: an idle recorder hung once in 60)."""
+    exits 0 within STOP_TIMEOUT. Before the fixes an idle recorder hung once in 60 rounds, and a
+    planner signalled just after its ready line exited 1 (RCLError from the lifecycle transition)."""
     rng = random.Random(kind)
     command, params, line = {
         'recorder': (RECORDER, ['storage:=sqlite3'], 'recording'),
@@ -55,8 +56,8 @@ def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
     for i in range(ROUNDS[kind]):
         extra = [f'bag:={tmp_path / str(i)}'] if kind == 'recorder' else []
         with sim_process(*params, *extra, command=command) as node:
-            ready(node, line)
-            time.sleep(rng.uniform(0, 1))
+            ready(node, line)   # (the planner logs it just before its last start-up step)
+            time.sleep(rng.choice([0, rng.uniform(0, 0.2), rng.uniform(0, 1)]))
             sig = rng.choice([signal.SIGINT, signal.SIGTERM])
             started = time.monotonic()
             status = node.interrupt(sig)
