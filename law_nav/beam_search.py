@@ -24,11 +24,21 @@ BEAM_WORDS = WORDS // 4   # word slots searched together by ``decode`` (each sen
 
 
 class Hypothesis(NamedTuple):
-    """A partial path: total log-probability, actions so far (no stop) and poses (start first)."""
+    """A partial path: total log-probability, actions so far (no stop) and poses (start first).
+
+    ``starts``: where each sentence's actions begin (indices into ``actions``), as ``finals`` grows
+    a hypothesis sentence by sentence.
+    """
 
     score: float
     actions: list
     poses: list
+    starts: tuple = ()
+
+    def segments(self):
+        """One (actions, poses) per sentence, each segment's poses starting where it begins."""
+        ends = self.starts[1:] + (len(self.actions),)
+        return [(self.actions[a:b], self.poses[a:b + 1]) for a, b in zip(self.starts, ends)]
 
 
 class Search:
@@ -47,10 +57,11 @@ class Search:
         for score, i, a in candidates[:beam]:
             h = self.live[i]
             if ACTIONS[a] == 'stop':
-                self.finished.append(Hypothesis(score, h.actions, h.poses))
+                self.finished.append(h._replace(score=score))
             else:
                 row = nxt[rows[i]][a]
-                keep.append((i, Hypothesis(score, h.actions + [ACTIONS[a]], h.poses + [table.poses[row][1]])))
+                keep.append((i, h._replace(score=score, actions=h.actions + [ACTIONS[a]],
+                                           poses=h.poses + [table.poses[row][1]])))
         self.finished.sort(key=lambda h: -h.score)
         if not keep or (len(self.finished) >= beam and self.finished[beam - 1].score >= keep[0][1].score):
             self.live = []      # no live hypothesis can overtake the k best finished ones
@@ -130,16 +141,18 @@ def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, don
 def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None):
     """Each example's final beam: up to ``beam`` hypotheses, best first, one per end pose.
 
-    Sentence k of every example is searched from the beam sentence k - 1 left, sentences of
-    similar length in one ``search``; ``done(n)`` is called after each group of n sentences.
+    Each hypothesis knows where its sentences start (``Hypothesis.segments``). Sentence k of every
+    example is searched from the beam sentence k - 1 left, sentences of similar length in one
+    ``search``; ``done(n)`` is called after each group of n sentences.
     """
     if not examples:
         return []
     table = worlds_table(examples)
     beams = [[Hypothesis(0.0, [], [pose])] for _, pose, _ in examples]
     for k, todo in by_length(policy.vocab, examples, words):
-        found = search(policy, [(examples[i][0], beams[i], examples[i][2][k], max_steps) for i in todo],
-                       beam, table)
+        seeds = [[h._replace(starts=h.starts + (len(h.actions),)) for h in beams[i]] for i in todo]
+        found = search(policy, [(examples[i][0], h, examples[i][2][k], max_steps)
+                                for i, h in zip(todo, seeds)], beam, table)
         for i, hypotheses in zip(todo, found):
             beams[i] = hypotheses
         if done is not None:

@@ -91,8 +91,8 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None):
     return greedy.decode(policy, examples, done=done)
 
 
-def reranked(policy, speakers, name, examples, goals, beam, weight, norm, done):
-    """Beam-decode single sentences and choose by follower and speaker (``law_nav.rerank``).
+def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, done):
+    """Beam-decode instructions and choose by follower and speaker (``law_nav.rerank``).
 
     ``speakers``: the folder of map ``name``'s speaker (or of per-map folders); ``weight`` 'auto'
     picks (weight, norm) on the validation sentences of the follower's fold. Return (decoded,
@@ -103,10 +103,10 @@ def reranked(policy, speakers, name, examples, goals, beam, weight, norm, done):
     rerank.same_fold(policy.meta, meta)
     choice = {}
     if weight == 'auto':
-        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, beam)
+        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, task, beam)
         choice = {'validation': table, 'validation_n': n}
     scored = rerank.score(policy, spoken, examples, beam, done)
-    beam_only = rerank.sweep(scored, goals, (0.0,), ('sum',))[0]['sum'][0.0]
+    beam_only = rerank.sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
     return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm,
                                                  'beam_accuracy': beam_only, **choice}
 
@@ -116,8 +116,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
              lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum'):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
 
-    ``speakers``: rerank the beam's final candidates with the speakers in that folder (single
-    sentences, beam decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation).
+    ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam
+    decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation of the same task).
 
     ``heading='all'`` runs the four start headings and returns their summaries under 'headings'
     with their mean; the other keys then describe the convention run. ``lang`` None evaluates in the
@@ -131,8 +131,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
                 for k in keys}
         return {**runs['convention'], 'heading': 'all', 'headings': runs, 'mean_over_headings': mean}
-    if speakers is not None and (task, decode) != ('single', 'beam'):
-        raise ModelError('speaker reranking needs --task single and --decode beam')
+    if speakers is not None and decode != 'beam':
+        raise ModelError('speaker reranking needs --decode beam')
     results, chosen, t0 = [], {}, time.time()
     for name in maps:
         folder = fold_folder(models, name)
@@ -146,8 +146,9 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
             if speakers is None:
                 followed = decode_all(policy, todo, decode, beam, shown.update)
             else:
-                followed, chosen[name] = reranked(policy, speakers, name, todo, [e.goal for e, _ in examples],
-                                                  beam, speaker_weight, speaker_norm, shown.update)
+                goals = [e.goal for e, _ in examples]
+                followed, chosen[name] = reranked(policy, speakers, name, task, todo, goals, beam,
+                                                  speaker_weight, speaker_norm, shown.update)
         for (e, sentences), (actions, poses) in zip(examples, followed):
             results.append(metrics.result(task, e.id, name, e.goal, poses[-1], e, sentences[0], lang))
             if predictions is not None:
@@ -212,12 +213,12 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES),
                         help='instruction language (default: the one the models were trained on)')
     parser.add_argument('--speaker', metavar='DIR',
-                        help='rerank the final beam (single, --decode beam) with the speakers in DIR '
+                        help='rerank the final beam (--decode beam) with the speakers in DIR '
                              '(law-nav train-speaker; per-map folders like --models; default: none)')
     parser.add_argument('--speaker-weight', type=weight, default=0.0, metavar='W',
                         help="choose the route maximising (1 - W) follower + W speaker log-probability; "
                              "'auto': the best W in 0, 0.1, ..., 0.9 (and norm) on the validation "
-                             "sentences of the follower's fold, printed")
+                             "sentences (multi: paragraphs) of the follower's fold, printed")
     parser.add_argument('--speaker-norm', choices=rerank.NORMS, default='sum',
                         help="the speaker's log-probability as it is, or per word (ignored with auto)")
     parser.add_argument('--predictions',

@@ -1,14 +1,15 @@
 """Pragmatic reranking (Fried, Andreas & Klein, NAACL 2018): the follower proposes, a speaker chooses.
 
-The follower's beam (``beam_search.finals``) keeps K final routes per sentence with their
-log-probabilities f; the speaker (``law_nav.speaker``) gives s = log P(words | route) of each. The
-chosen route maximises (1 - w) f + w s, with s divided by the number of words (and the end token)
-for ``norm='word'``. At w = 0 the choice is the beam's own. ``sweep`` scores every (w, norm) on the
-validation sentences of the follower's own fold (``validation``), never on its test map.
+The follower's beam (``beam_search.finals``) keeps K final routes per instruction with their
+log-probabilities f; the speaker (``law_nav.speaker``) gives s = log P(words | route) of each (for a
+paragraph, the sum over its sentences, each on the part of the route the beam followed it on). The
+chosen route maximises (1 - w) f + w s, with s divided by the number of words (and end tokens) for
+``norm='word'``. At w = 0 the choice is the beam's own. ``sweep`` scores every (w, norm) on the
+validation sentences or paragraphs of the follower's own fold (``validation``), never its test map.
 """
 from typing import NamedTuple
 
-from law_nav import beam_search, corpus, metrics, speaker
+from law_nav import beam_search, corpus, metrics, speaker, train
 from law_nav.checkpoint import ModelError
 from law_nav.greedy import worlds_table
 
@@ -17,30 +18,32 @@ NORMS = ('sum', 'word')
 
 
 class Scored(NamedTuple):
-    """One sentence's final beam with the follower's and the speaker's log-probabilities."""
+    """One instruction's final beam with the follower's and the speaker's log-probabilities."""
 
     hypotheses: list        # beam_search.Hypothesis, best first by the follower
     follower: list          # f of each
-    speaker: list           # s of each
-    words: int              # the sentence's words and the end token
+    speaker: list           # s of each: the sum over the instruction's sentences
+    words: int              # the instruction's words and one end token per sentence
 
 
 def score(policy, spoken, examples, beam=10, done=None):
-    """The final beams of single-sentence ``examples`` (world, start pose, [tokens]), scored.
+    """The final beams of ``examples`` (world, start pose, sentences), scored.
 
-    ``spoken`` is (speaker, vocabulary) from ``speaker.load``.
+    ``spoken`` is (speaker, vocabulary) from ``speaker.load``. A paragraph's speaker score is the
+    sum over its sentences of log P(sentence | the part of the route the beam followed it on).
     """
-    if any(len(sentences) != 1 for *_, sentences in examples):
-        raise ValueError('speaker reranking scores single sentences (one sentence per example)')
     beams = beam_search.finals(policy, examples, beam, done=done)
     table = worlds_table(examples)
     routes, sentences = [], []
-    for (world, _, [tokens]), hypotheses in zip(examples, beams):
-        routes += [([table.index(world, p) for p in h.poses], h.actions + ['stop']) for h in hypotheses]
-        sentences += [tokens] * len(hypotheses)
+    for (world, _, words), hypotheses in zip(examples, beams):
+        for h in hypotheses:
+            routes += [([table.index(world, p) for p in poses], actions + ['stop'])
+                       for actions, poses in h.segments()]
+            sentences += words
     logp = iter(speaker.route_logp(*spoken, table.features, routes, sentences))
-    return [Scored(b, [h.score for h in b], [next(logp) for _ in b], len(spoken[1].ids(tokens)) + 1)
-            for (*_, [tokens]), b in zip(examples, beams)]
+    return [Scored(b, [h.score for h in b], [sum(next(logp) for _ in words) for _ in b],
+                   sum(len(spoken[1].ids(t)) + 1 for t in words))
+            for (*_, words), b in zip(examples, beams)]
 
 
 def choose(scored, weight, norm='sum'):
@@ -51,32 +54,41 @@ def choose(scored, weight, norm='sum'):
 
 
 def chosen(all_scored, weight, norm='sum'):
-    """The (actions, poses) chosen for each sentence."""
+    """The (actions, poses) chosen for each instruction."""
     return [(s.hypotheses[i].actions, s.hypotheses[i].poses)
             for s in all_scored for i in [choose(s, weight, norm)]]
 
 
-def sweep(all_scored, goals, weights=WEIGHTS, norms=NORMS):
-    """Single-sentence accuracy at every (norm, weight): {norm: {weight: accuracy}}, and the best.
+def sweep(all_scored, goals, task='single', weights=WEIGHTS, norms=NORMS):
+    """Accuracy (``metrics.success`` of ``task``) at every (norm, weight): {norm: {weight: accuracy}}.
 
-    The best is (weight, norm) of the highest accuracy, the smallest weight (then 'sum') of equals.
+    Also return the best (weight, norm): the highest accuracy, the smallest weight (then 'sum') of equals.
     """
-    table = {n: {w: sum(metrics.success('single', g, poses[-1])
+    table = {n: {w: sum(metrics.success(task, g, poses[-1])
                         for (_, poses), g in zip(chosen(all_scored, w, n), goals)) / len(goals)
                  for w in weights} for n in norms}
     best = max(((table[n][w], -w, -i) for i, n in enumerate(norms) for w in weights))
     return table, (-best[1], norms[-best[2]])
 
 
-def validation(meta):
-    """The validation sentences of the fold a follower was trained on (its ``meta``), minus copies."""
+def validation(meta, task='single'):
+    """The validation instructions of the fold a follower was trained on (its ``meta``).
+
+    Single: the fold's validation sentences minus copies of training sentences. Multi: the paragraphs
+    of the validation split, from their own first pose (strict), in the corpus's sentences. Each is
+    (corpus example, sentences).
+    """
     if meta.get('protocol') not in ('vdev', 'default'):
         raise ModelError(f'speaker weight auto needs a follower trained with a validation split '
                          f'(protocol vdev or default), not {meta.get("protocol")!r}')
-    seed, lang = meta.get('options', {}).get('seed', 0), meta.get('lang', 'en')
-    return speaker.fold_sets(meta['protocol'], meta.get('held_out'), seed, lang)[1]
-
-
+    fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
+    lang = meta.get('lang', 'en')
+    if task == 'single':
+        return [(e, [e.tokens]) for e in speaker.fold_sets(*fold, lang)[1]]
+    held = {train.paragraph_of(e) for e in train.fold_data(*fold, lang=lang)[1]}
+    sentences = corpus.by_id('single', lang)
+    return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
+            if p.id in held and p.sentence_ids]
 def same_fold(follower_meta, speaker_meta):
     """ModelError unless the speaker was trained on the follower's fold (protocol, map, seed, language)."""
     def fold(meta):
@@ -87,9 +99,9 @@ def same_fold(follower_meta, speaker_meta):
                          f'{fold(follower_meta)} (protocol, held-out map, seed, language)')
 
 
-def validation_sweep(policy, spoken, beam=10, done=None):
-    """``sweep`` on the validation sentences of the follower's fold: (table, (weight, norm), n)."""
-    valid = validation(policy.meta)
-    scored = score(policy, spoken, [(corpus.world(e.map), e.start, [e.tokens]) for e in valid], beam,
+def validation_sweep(policy, spoken, task='single', beam=10, done=None):
+    """``sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n)."""
+    valid = validation(policy.meta, task)
+    scored = score(policy, spoken, [(corpus.world(e.map), e.start, words) for e, words in valid], beam,
                    done)
-    return (*sweep(scored, [e.goal for e in valid]), len(valid))
+    return (*sweep(scored, [e.goal for e, _ in valid], task), len(valid))

@@ -135,7 +135,7 @@ def test_auto_weight_sweeps_the_folds_validation_sentences_never_the_test_map(tr
     report = evaluate.evaluate(str(follower), 'single', 'beam', 3, ('l',), 10, speakers=str(spoken),
                                speaker_weight='auto')
     choice = report['speaker']['maps']['l']
-    valid = rerank.validation(load_policy(follower).meta)
+    valid = [e for e, _ in rerank.validation(load_policy(follower).meta)]
     assert choice['validation_n'] == len(valid) > 0 and {e.map for e in valid} <= {'grid', 'jelly'}
     assert set(choice['validation']) == set(rerank.NORMS)
     assert all(list(t) == list(rerank.WEIGHTS) for t in choice['validation'].values())
@@ -155,8 +155,64 @@ def test_a_speaker_of_another_fold_or_task_is_refused(trained, tmp_path, capsys)
     base = ['evaluate', '--models', str(follower), '--map', 'l', '--limit', '3', '--decode', 'beam']
     assert cli.main([*base, '--speaker', str(tmp_path)]) == 1
     assert 'the speaker was trained on fold' in capsys.readouterr().err
-    assert cli.main([*base, '--task', 'multi', '--speaker', str(spoken)]) == 1
-    assert 'needs --task single and --decode beam' in capsys.readouterr().err
+    assert cli.main([*base[:-2], '--speaker', str(spoken)]) == 1
+    assert 'needs --decode beam' in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main([*base, '--speaker', str(spoken), '--speaker-weight', '1.5'])
     assert 'expected a number in [0, 1]' in capsys.readouterr().err
+
+
+def paragraphs(n=8):
+    """Multi-sentence examples (world, start, sentences) of map l, and their paragraphs."""
+    found = evaluate.examples_of('multi', 'l')[:n]
+    return [(corpus.world('l'), p.start, words) for p, words in found], [p for p, _ in found]
+
+
+@needs_corpus
+def test_a_final_hypothesis_knows_its_sentences(trained):
+    policy = load_policy(trained[0])
+    examples, _ = paragraphs()
+    for (world, start, words), beam in zip(examples, beam_search.finals(policy, examples, beam=3)):
+        seeds = [[beam_search.Hypothesis(0.0, [], [start])]]
+        for tokens in words:
+            seeds.append(beam_search.search_sentence(policy, world, seeds[-1], tokens, 3))
+        for h in beam:
+            parts = h.segments()
+            assert len(parts) == len(words) and parts[0][1][0] == start
+            assert [a for actions, _ in parts for a in actions] == h.actions
+            assert [p for _, poses in parts for p in poses[1:]] == h.poses[1:]
+            for k, (_, poses) in enumerate(parts):   # sentence k starts where a k - 1 beam ended
+                assert poses[0] in {s.poses[-1] for s in seeds[k]}
+            assert parts[-1][1][-1] == h.poses[-1]
+
+
+@needs_corpus
+def test_multi_reranking_scores_each_sentence_on_its_part_and_weight_zero_is_the_beam(trained, tmp_path):
+    follower, spoken = trained
+    policy, (model, vocab, _) = load_policy(follower), speaker.load(spoken)
+    examples, _ = paragraphs()
+    scored = rerank.score(policy, (model, vocab), examples, beam=3)
+    assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=3)
+    table = worlds_table(examples)
+    (world, _, words), s = examples[0], scored[0]
+    for h, got in zip(s.hypotheses, s.speaker):
+        parts = [([table.index(world, p) for p in poses], actions + ['stop'])
+                 for actions, poses in h.segments()]
+        alone = speaker.route_logp(model, vocab, table.features, parts, words)
+        assert got == pytest.approx(sum(alone), abs=1e-3)
+    assert s.words == sum(len(vocab.ids(t)) + 1 for t in words)
+    common = ['evaluate', '--models', str(follower), '--map', 'l', '--task', 'multi', '--limit', '8',
+              '--decode', 'beam', '--beam', '3']
+    assert cli.main([*common, '--predictions', str(tmp_path / 'beam.jsonl')]) == 0
+    assert cli.main([*common, '--speaker', str(spoken), '--predictions', str(tmp_path / 'w0.jsonl')]) == 0
+    assert (tmp_path / 'beam.jsonl').read_text() == (tmp_path / 'w0.jsonl').read_text()
+
+
+@needs_corpus
+def test_multi_validation_is_the_folds_validation_paragraphs(trained):
+    meta = load_policy(trained[0]).meta
+    valid = rerank.validation(meta, 'multi')
+    held = {e.id.split('-')[0] for e in train.fold_data('vdev', 'l', 0)[1]}
+    assert valid and {p.id for p, _ in valid} <= held and {p.map for p, _ in valid} <= {'grid', 'jelly'}
+    for p, words in valid:
+        assert words == [corpus.by_id('single')[i].tokens for i in p.sentence_ids]
