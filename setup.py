@@ -14,7 +14,8 @@ ROS_LAYOUT = bool({'install', 'develop'} & set(sys.argv[1:]))
 # What the code imports, by PyPI name (requirements.txt pins the exact versions of the venv).
 # rclpy and the message packages come from the ROS 2 install; without one, the `ros` extra
 # brings the Jazzy wheels from PyPI.
-REQUIRES = ['torch>=2.13', 'numpy>=2', 'rosbags>=0.11', 'ruamel.yaml>=0.18', 'tqdm>=4.66', 'matplotlib>=3.8']
+REQUIRES = ['torch>=2.13', 'numpy>=2', 'rosbags>=0.11', 'mcap>=1.1', 'ruamel.yaml>=0.18', 'tqdm>=4.66',
+            'matplotlib>=3.8']
 ROS_WHEELS = ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-std-msgs', 'ros-jazzy-common-interfaces',
               'ros-jazzy-std-srvs']
 
@@ -48,7 +49,7 @@ setup(
         ('share/' + PACKAGE + '/launch', ['launch/law_nav.launch.py']),
     ] + model_files(),
     install_requires=['setuptools'] + REQUIRES,
-    extras_require={'ros': ROS_WHEELS, 'test': ['pytest', 'hypothesis', 'mcap', 'mcap-ros2-support']},
+    extras_require={'ros': ROS_WHEELS, 'test': ['pytest', 'hypothesis', 'mcap-ros2-support']},
     zip_safe=True,
     maintainer='law_nav developers',
     maintainer_email='law_nav@example.com',

@@ -1,4 +1,4 @@
-"""rosbag2 bags of law_nav runs, written and read with ``rosbags`` (layout in ``msg_docs/bag.md``).
+"""rosbag2 bags of law_nav runs, written and read with ``rosbags`` and ``mcap`` (``msg_docs/bag.md``).
 
 A bag is a directory with ``metadata.yaml`` (rosbag2 version 9) and one or more storage files
 ``<name>_<i>.mcap`` (or ``.db3``), exactly like a split ``ros2 bag record`` bag. ``BagWriter`` writes
@@ -12,12 +12,22 @@ each storage file) and every MCAP channel carries its ``topic_type_hash`` (RIHS0
 """
 import copy
 import shutil
-from io import BytesIO, StringIO
+from importlib.metadata import version
+from io import StringIO
 from pathlib import Path
 
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from mcap.writer import CompressionType as McapCompression
+from mcap.writer import Writer as McapFileWriter
+from rosbags.interfaces import (
+    MessageDefinitionFormat,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.rosbag2.storage_mcap import Channel, McapWriter, write_channel, write_string
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML, YAMLError
@@ -57,24 +67,50 @@ def as_jazzy(serialized_metadata):
     return serialized_metadata.replace('ros_distro: rosbags', f'ros_distro: {ROS_DISTRO}')
 
 
-class JazzyMcap(McapWriter):
-    """rosbags' MCAP storage, with the channel metadata and ros_distro of rosbag2 on Jazzy."""
+class JazzyMcap:
+    """The MCAP storage of rosbag2 on Jazzy, written with the ``mcap`` library for rosbags' Writer.
+
+    As ``rosbag2_storage_mcap`` writes them: profile ``ros2``, uncompressed chunks, one schema per
+    type (its ``ros2msg`` definition), one channel per topic whose metadata holds
+    ``offered_qos_profiles`` and ``topic_type_hash``, and a metadata record ``rosbag2`` with
+    ``ROS_DISTRO`` (what ``ros2 bag`` reads when metadata.yaml is missing) next to the
+    ``serialized_metadata`` that rosbags adds.
+    """
+
+    def __init__(self, path, compression):
+        """Create ``path/<name>.mcap`` (never overwriting); rosbags' file compression is not used."""
+        self.path = path / f'{path.name}.mcap'
+        self.stream = self.path.open('xb')
+        self.mcap = McapFileWriter(self.stream, compression=McapCompression.NONE)
+        self.mcap.start(profile='ros2', library=f'law_nav (mcap {version("mcap")})')
+        self.schemas, self.channels = {}, {}
+
+    def add_msgtype(self, connection):
+        """Add the schema of ``connection``'s type."""
+        encoding = 'ros2msg' if connection.msgdef.format == MessageDefinitionFormat.MSG else 'ros2idl'
+        self.schemas[connection.msgtype] = self.mcap.register_schema(
+            connection.msgtype, encoding, connection.msgdef.data.encode())
 
     def add_connection(self, connection, offered_qos_profiles):
         """Add a channel whose metadata holds ``offered_qos_profiles`` and ``topic_type_hash``."""
-        metadata = BytesIO()
-        for key, value in (('offered_qos_profiles', offered_qos_profiles),
-                           ('topic_type_hash', connection.digest)):
-            write_string(metadata, key)
-            write_string(metadata, value)
-        self.channels.append(Channel(connection.id, connection.msgtype, connection.topic,
-                                     connection.ext.serialization_format, metadata.getvalue()))
-        self.channel_stats[connection.id] = 0
-        write_channel(self.chunk.bio, self.channels[-1], self.schemas)
+        self.channels[connection.id] = self.mcap.register_channel(
+            connection.topic, connection.ext.serialization_format, self.schemas[connection.msgtype],
+            {'offered_qos_profiles': offered_qos_profiles, 'topic_type_hash': connection.digest})
+
+    def write(self, connection, timestamp, data):
+        """Add one message (log and publish time ``timestamp``, as rosbag2 stores them)."""
+        self.mcap.add_message(self.channels[connection.id], timestamp, bytes(data), timestamp)
 
     def close(self, version, metadata):
-        """Finish the file; its serialized metadata says ``ros_distro: jazzy``."""
-        super().close(version, as_jazzy(metadata))
+        """Write the ``rosbag2`` metadata record and the summary; close the file."""
+        self.mcap.add_metadata('rosbag2', {'serialized_metadata': as_jazzy(metadata),
+                                           'ROS_DISTRO': ROS_DISTRO})
+        self.mcap.finish()
+        self.stream.close()
+
+    def abort(self):
+        """Close without a summary."""
+        self.stream.close()
 
 
 class JazzySqlite3(Sqlite3Writer):

@@ -9,7 +9,7 @@ from std_msgs.msg import String
 
 from law_nav.planner_node import EVERY_OBSERVATION, RELIABLE
 from law_nav_sim.drive import TIMEOUT, SimClient
-from law_nav_sim.sim_node import ACTION_QOS
+from law_nav_sim.sim_node import ACTION_BACKLOG
 
 
 class PlannerClient(SimClient):
@@ -26,7 +26,8 @@ class PlannerClient(SimClient):
         self.on_observation = on_observation
         self.instruction_pub = self.create_publisher(String, 'instruction', RELIABLE)
         self.outcome_sub = self.create_subscription(String, 'outcome', self._on_outcome, RELIABLE)
-        self.action_sub = self.create_subscription(String, 'action', self._on_action, ACTION_QOS)
+        # every action of a burst, as the sim takes them (depth 10 kept only the last 10 of 55)
+        self.action_sub = self.create_subscription(String, 'action', self._on_action, ACTION_BACKLOG)
         if on_observation:   # every observation, even when callbacks fall behind
             self.create_subscription(String, 'observation', lambda m: on_observation(json.loads(m.data)),
                                      EVERY_OBSERVATION)

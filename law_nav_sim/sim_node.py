@@ -30,8 +30,8 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 ACTION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-# The sim's own /action subscription keeps a deep backlog: a burst is executed whole and in order
-# (with depth 10, a burst of 20 lost half its actions). Publishers may use ACTION_QOS.
+# The /action subscriptions (the sim's, PlannerClient's) keep a deep backlog: a burst is taken whole
+# and in order (with depth 10, a burst of 20 lost half its actions). Publishers may use ACTION_QOS.
 ACTION_BACKLOG = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,

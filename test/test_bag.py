@@ -150,7 +150,16 @@ def test_bags_carry_the_distro_and_type_hashes_rosbag2_on_jazzy_writes(tmp_path,
             assert db.execute('SELECT ros_distro FROM schema').fetchall() == [('jazzy',)]
         return
     with open(path / 'run_0.mcap', 'rb') as stream:
-        summary = make_reader(stream).get_summary()
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        assert reader.get_header().profile == 'ros2'
+        records = [(m.name, m.metadata) for m in reader.iter_metadata()]   # through the index
+    assert [name for name, _ in records] == ['rosbag2'] and \
+        [i.name for i in summary.metadata_indexes] == ['rosbag2']
+    # what ros2 bag reads when metadata.yaml is missing, and what rosbags wrote beside it
+    assert records[0][1]['ROS_DISTRO'] == 'jazzy' and set(records[0][1]) == {'ROS_DISTRO',
+                                                                             'serialized_metadata'}
+    assert 'ros_distro: jazzy' in records[0][1]['serialized_metadata']
     channels = {c.topic: c.metadata for c in summary.channels.values()}
     assert set(channels) == set(bag.TOPICS)
     for topic, metadata in channels.items():

@@ -143,3 +143,39 @@ def test_the_recorder_with_sqlite3_a_default_name_appending_and_sigint(tmp_path)
     assert len(info['relative_file_paths']) > before and info['storage_identifier'] == 'sqlite3'
     ids = [json.loads(m.data)['id'] for t, m in recorded(path) if t == '/instruction']
     assert ids == ['one', 'two']
+
+
+def test_a_burst_on_action_is_recorded_and_seen_whole(tmp_path):
+    """55 actions published at once (no sim): the recorder's bag and a PlannerClient (as law-nav
+    record and the tests use it) have every one, in order. With depth-10 subscriptions, the client
+    kept the last 10 of 20, 55 or 200 (measured)."""
+    burst = ['forward', 'left', 'right', 'stop', 'jump'] * 11
+    path = tmp_path / 'burst'
+    with planner_client('law_nav_burst') as pub, planner_client('law_nav_watch') as watch, \
+            sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as rec:
+        pub.outcome_pub = pub.create_publisher(String, 'outcome', OUTCOME_QOS)
+        pub.spin_until(lambda: pub.outcome_pub.get_subscription_count() == 3,   # ours, watch, rec
+                       'the recorder on /outcome', TIMEOUT)
+        deadline, k = time.monotonic() + TIMEOUT, 0
+        while True:   # until the recorder has matched (it records an outcome of ours)
+            k += 1
+            pub.outcome_pub.publish(String(data=json.dumps({'id': f'probe-{k}', 'status': 'stopped'})))
+            if wait_recorded(path, f'probe-{k}', rec, min(deadline, time.monotonic() + PROBE)):
+                break
+            assert time.monotonic() < deadline, 'the recorder never recorded an outcome'
+        pub.spin_until(lambda: pub.action_pub.get_subscription_count() == 3,   # ours, watch, recorder
+                       'the recorder and the watcher on /action', TIMEOUT)
+        watch.spin_until(lambda: watch.action_sub.get_publisher_count() == 2,   # pub's and its own
+                         'the publisher on /action', TIMEOUT)
+        for word in burst:            # no spinning in between: the subscribers fall behind
+            pub.action_pub.publish(String(data=word))
+        watch.spin_until(lambda: len(watch.actions) >= len(burst), 'the whole burst', TIMEOUT)
+        deadline, n = time.monotonic() + TIMEOUT, 0
+        while len([t for t, _ in recorded(path) if t == '/action']) < len(burst) and \
+                time.monotonic() < deadline:   # an outcome finishes the file that holds them
+            n += 1
+            pub.outcome_pub.publish(String(data=json.dumps({'id': f'after-{n}', 'status': 'stopped'})))
+            wait_recorded(path, f'after-{n}', rec, deadline)
+        assert rec.interrupt(signal.SIGINT) == 0, rec.output()
+    assert watch.actions == burst
+    assert [m.data for t, m in recorded(path) if t == '/action'] == burst

@@ -101,7 +101,7 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
         assert not (venv / 'bin' / generic).exists(), generic
     requires = run([str(python), '-c', 'import importlib.metadata as m; '
                     'print(*m.requires("law_nav"), sep="\\n")']).split('\n')
-    for needed in ('torch', 'numpy', 'rosbags', 'ruamel.yaml', 'tqdm'):
+    for needed in ('torch', 'numpy', 'rosbags', 'mcap', 'ruamel.yaml', 'tqdm'):
         assert any(r.startswith(needed) for r in requires), (needed, requires)
     env = dict(os.environ, AMENT_PREFIX_PATH=str(venv))
     assert run([str(python), '-c', ROS_RUN], env=env).strip() == str(venv / 'lib/law_nav/sim')
