@@ -17,7 +17,7 @@ from typing import NamedTuple
 import torch
 
 from law_nav.greedy import MAX_STEPS, WORDS, by_length, padded, worlds_table
-from law_nav.model import ACTIONS, Memory
+from law_nav.model import ACTIONS
 from law_nav.policy import ensemble_probs
 
 BEAM_WORDS = WORDS // 4   # word slots searched together by ``decode`` (each sentence with k hypotheses)
@@ -108,9 +108,7 @@ def search(policy, problems, beam=10, table=None):
         rows = [[table.index(searches[j].world, h.poses[-1]) for h in searches[j].live] for j in current]
         slots = max(map(len, rows))
         grid = torch.tensor([r + [r[0]] * (slots - len(r)) for r in rows])       # (S, K), padded
-        view = Memory(memory.values[:, :, None], memory.keys[:, :, None], memory.mask[:, :, None]) \
-            if memory.keys is not None else Memory(memory.values[:, :, None], None, memory.mask[:, :, None])
-        logits, state = model.step(view, tuple(x[:, :, :slots] for x in state),
+        logits, state = model.step(memory.slots(), tuple(x[:, :, :slots] for x in state),
                                    table.features[grid].expand(model.members, -1, -1, -1))
         logp = ensemble_probs(logits)[0].clamp_min(1e-30).log().tolist()
         parents = []

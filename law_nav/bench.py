@@ -6,13 +6,16 @@ decode    sentences per second, greedy and beam (batched: ``greedy.decode``, ``b
           for member-00 alone and for the ensemble; the planner's step-by-step greedy decoder on the
           same sentences; and that decoder with the members in a Python loop instead of one batch.
 evaluate  ``law-nav evaluate`` of all 3,237 sentences, greedy and beam 10, as a multiple of 10,000
-          steps of the CPU reference (``law_nav.timing``) measured in the same run.
-scaling   decode time against sentences and ensemble size, planner step against ensemble size,
-          each also as a multiple of the reference step.
+          steps of the CPU reference (``law_nav.timing``) measured just before and after each.
+scaling   decode time against sentences (100, 1,000, 3,237) and ensemble size (1, 5, 10, 20),
+          planner step against ensemble size, each also as a multiple of the reference step
+          measured just before and after it (with the load average).
 """
 import argparse
 import json
+import os
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -117,15 +120,16 @@ def bench_decode(models, n):
 def bench_evaluate(models):
     """``law-nav evaluate`` of every single sentence (greedy and beam 10, whole ensembles).
 
-    Seconds, and the same as a multiple of the reference's 10,000 steps measured before and after.
+    Seconds of each, and the same as a multiple of 10,000 reference steps measured around it:
+    the issue's targets are greedy within 8x and beam 10 within 16x.
     """
-    reference = [timing.reference_step()]
-    runs = {d: evaluate.evaluate(models, 'single', d)['seconds'] for d in ('greedy', 'beam')}
-    reference.append(timing.reference_step())
-    ten_thousand = timing.REFERENCE_STEPS * sum(reference) / len(reference)
-    return {'sentences': len(corpus.load_single()), 'reference_10000_steps_seconds': ten_thousand,
-            **{f'{d}_seconds': t for d, t in runs.items()},
-            **{f'{d}_over_reference': t / ten_thousand for d, t in runs.items()}}
+    out = {'sentences': len(corpus.load_single())}
+    for d in ('greedy', 'beam'):
+        result, _, ref = timing.against_reference(evaluate.evaluate, models, 'single', d)
+        ten_thousand = timing.REFERENCE_STEPS * ref['reference_step_ms'] / 1e3
+        out[d] = {'seconds': result['seconds'],
+                  'over_reference_10000_steps': result['seconds'] / ten_thousand, **ref}
+    return out
 
 
 def ensemble_of(folder, members):
@@ -149,34 +153,39 @@ def step_seconds(policy, examples, steps=5):
     return statistics.median(times)
 
 
-def bench_scaling(models, sizes=(100, 1000), members=(1, 5, 10, 20), n=300):
-    """Cost against work, each as a multiple of the reference step measured in the same run.
+def bench_scaling(models, sizes=(100, 1000, 3237), members=(1, 5, 10, 20), n=300):
+    """Cost against work, each figure also as a multiple of the reference step measured around it.
 
-    Decoding time against the number of sentences (whole ensemble; the 3,237 of ``bench_evaluate``
-    complete the row) and against the ensemble size (``n`` sentences), and the planner's model step
-    against the ensemble size. Sentences of all three maps, decoded by the first fold's models.
+    Decoding time against the number of sentences (whole ensemble) and against the ensemble size
+    (``n`` sentences), and the planner's model step against the ensemble size. Sentences of all
+    three maps, decoded by the first fold's models; ``over_reference_10000_steps`` is the unit of
+    the issue's throughput targets (all 3,237 sentences: greedy within 8x, beam 10 within 16x).
     """
     folder = evaluate.fold_folder(models, train.MAPS[0])
     pool = [(e, s) for name in train.MAPS for e, s in evaluate.examples_of('single', name)]
-    ref = timing.reference_step()
-    out = {'reference_step_ms': 1e3 * ref, 'by_sentences': [], 'by_members': []}
+    out = {'by_sentences': [], 'by_members': []}
+
+    def timed(row, key, run, *args):
+        _, seconds, ref = timing.against_reference(run, *args)
+        row[key] = {'seconds': seconds, 'over_reference_step': seconds / (ref['reference_step_ms'] / 1e3),
+                    'over_reference_10000_steps':
+                        seconds / (timing.REFERENCE_STEPS * ref['reference_step_ms'] / 1e3), **ref}
+
     policy = load_policy(folder)
     for size in sizes:
-        row = {'sentences': size}
+        row = {'sentences': len(pool[:size])}
         for d in ('greedy', 'beam'):
-            row[f'{d}_seconds'] = size / decode_rate(policy, pool[:size], d)
-            row[f'{d}_over_reference_step'] = row[f'{d}_seconds'] / ref
+            timed(row, d, decode_rate, policy, pool[:size], d)
         out['by_sentences'].append(row)
     for m in members:
         p = ensemble_of(folder, m)
-        row = {'members': m, 'sentences': n}
+        row = {'members': m, 'sentences': len(pool[:n])}
         for d in ('greedy', 'beam'):
-            row[f'{d}_seconds'] = n / decode_rate(p, pool[:n], d)
-            row[f'{d}_over_reference_step'] = row[f'{d}_seconds'] / ref
-        row['planner_step_ms'] = 1e3 * step_seconds(p, pool[:60])
-        row['planner_step_over_reference_step'] = row['planner_step_ms'] / out['reference_step_ms']
+            timed(row, d, decode_rate, p, pool[:n], d)
+        step, _, ref = timing.against_reference(step_seconds, p, pool[:60])
+        row['planner_step'] = {'median_ms': 1e3 * step,
+                               'median_over_reference_step': 1e3 * step / ref['reference_step_ms'], **ref}
         out['by_members'].append(row)
-    out['reference_step_ms_after'] = 1e3 * timing.reference_step()
     return out
 
 
@@ -202,18 +211,22 @@ def main(argv=None, prog='law-nav bench'):
     parser.add_argument('--skip-train', action='store_true', help='time decoding only')
     parser.add_argument('--skip-evaluate', action='store_true',
                         help='skip law-nav evaluate of all 3,237 sentences')
-    parser.add_argument('--sizes', type=numbers, default=(100, 1000),
-                        help='scaling: numbers of sentences decoded (comma-separated; default: 100,1000)')
+    parser.add_argument('--sizes', type=numbers, default=(100, 1000, 3237),
+                        help='scaling: numbers of sentences decoded (comma-separated; default: '
+                             '100,1000,3237)')
     parser.add_argument('--ensembles', type=numbers, default=(1, 5, 10, 20),
                         help='scaling: ensemble sizes (default: 1,5,10,20)')
     parser.add_argument('--scaling-sentences', type=int, default=300,
                         help='scaling: sentences decoded at each ensemble size')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
-    parser.add_argument('--out', help='also write the JSON to this file (default: print only)')
+    parser.add_argument('--out', help='also store the measurements in this JSON file, replacing the keys '
+                                      "measured and keeping the others (e.g. docs/bench.json's 'planner')")
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     result = {'threads': args.threads, 'mirror': args.mirror,
               'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
+              'command': ' '.join(['law-nav bench', *(sys.argv[2:] if argv is None else argv)]),
+              'load_average_at_start': os.getloadavg(),
               'shipped_training': shipped_training(args.models),
               'decode': bench_decode(args.models, args.sentences)}
     if not args.skip_evaluate:
@@ -221,8 +234,14 @@ def main(argv=None, prog='law-nav bench'):
     result['scaling'] = bench_scaling(args.models, args.sizes, args.ensembles, args.scaling_sentences)
     if not args.skip_train:
         result['train'] = bench_train(args.epochs, args.members, args.batch, args.mirror)
-    text = json.dumps(result, indent=1)
-    print(text)
+    print(json.dumps(result, indent=1))
     if args.out:
-        Path(args.out).write_text(text + '\n')
+        store(args.out, result)
     return 0
+
+
+def store(path, result):
+    """Write ``result``'s keys into the JSON file ``path``, keeping the keys it does not measure."""
+    path = Path(path)
+    stored = json.loads(path.read_text()) if path.exists() else {}
+    path.write_text(json.dumps({**stored, **result}, indent=1) + '\n')

@@ -11,7 +11,9 @@ that the actions agree.
 """
 import argparse
 import json
+import os
 import random
+import re
 import statistics
 import subprocess
 import sys
@@ -116,28 +118,44 @@ def import_seconds(module, names):
     return {name: cumulative.get(name, 0.0) for name in (module, *names)}
 
 
-def processes(model, world, sample, instructions):
+def ready_logged(child):
+    """The wall-clock time of the child's ``ready`` log line (its node built), or None."""
+    child.log.seek(0)
+    for line in child.log.read().splitlines():
+        if (found := READY.search(line)) is not None:
+            return float(found.group(1))
+    return None
+
+
+READY = re.compile(r'\[(\d+\.\d+)\] \[\w+\]: ready')   # [INFO] [1765900000.123] [sim]: ready: ...
+
+
+def processes(model, world, sample, instructions, timeout=STARTUP):
     """The sim and the planner as processes of their own: start-up, and memory after instructions.
 
     Start-up runs from starting a process to what a client can use: the sim's first observation
     with /action matched; the planner's /instruction, /outcome and /action matched (model loaded
-    and warmed up), then its first outcome.
+    and warmed up), then its first outcome. ``*_node_ready_s`` is when the node logged ``ready``
+    (imports, model and endpoints done); the rest, to the client's match, is DDS discovery.
     """
     out = {}
-    t0 = time.perf_counter()
+    t0, wall = time.perf_counter(), time.time()
     sim = Child('sim', 'law_nav_sim.sim_node', [f'world:={world}',
                                                 f'start:=[{",".join(map(str, sample[0].start))}]'])
     planner = None
     try:
         with planner_client('law_nav_bench_processes') as c:
-            c.wait_ready(STARTUP)
+            c.wait_ready(timeout)
             out['sim_ready_s'] = time.perf_counter() - t0
-            t0 = time.perf_counter()
+            out['sim_node_ready_s'] = (ready_logged(sim) or float('nan')) - wall
+            t0, wall = time.perf_counter(), time.time()
             planner = Child('planner', 'law_nav.planner_node', [f'model:={model}'])
-            c.wait_planner(STARTUP)
+            c.wait_planner(timeout)
             out['planner_ready_s'] = time.perf_counter() - t0
             first = [c.instruct(sample[0].text, min_seq=c.reset_to(sample[0].start))]
             out['planner_first_outcome_s'] = time.perf_counter() - t0
+            out['planner_node_ready_s'] = (ready_logged(planner) or float('nan')) - wall
+            out['load_average_at_start_up'] = os.getloadavg()[0]
             t1 = time.perf_counter()
             for i in range(1, instructions):
                 e = sample[i % len(sample)]
@@ -165,10 +183,11 @@ def start_up_costs(model):
             'model_load_s': loaded - t0, 'warm_up_s': time.perf_counter() - loaded}
 
 
-def bench(model, world, n, seed, instructions=0):
+def bench(model, world, n, seed, instructions=0, startup=STARTUP):
     """Run the benchmark; return the report dict."""
     sample = examples(world, n, seed, folder_lang(model))   # sentences in the model's language
     isolate()
+    load = [os.getloadavg()[0]]
     reference = [reference_step()]
     sim = Child('sim', 'law_nav_sim.sim_node', [f'world:={world}',
                                                 f'start:=[{",".join(map(str, sample[0].start))}]'])
@@ -195,6 +214,7 @@ def bench(model, world, n, seed, instructions=0):
     offline_seconds = time.perf_counter() - t0
     same = sum(o['actions'] == a for o, a in zip(outcomes, offline))
     reference.append(reference_step())
+    load.append(os.getloadavg()[0])
     ref = statistics.mean(reference)
     lat, step = percentiles(clock.latencies), percentiles(clock.model_steps)
     report = {'model': str(model), 'members': policy.model.members, 'world': world, 'lang': policy.lang,
@@ -205,12 +225,13 @@ def bench(model, world, n, seed, instructions=0):
               'offline_greedy_per_s': len(sample) / offline_seconds,
               'same_actions_as_offline': f'{same}/{len(sample)}',
               'reference_step_ms': 1e3 * ref, 'reference_step_ms_before_after': [1e3 * r for r in reference],
+              'load_average_before_after': load,
               'ratios': {'model_step_median_over_reference': step['median_ms'] / (1e3 * ref),
                          'latency_median_over_reference': lat['median_ms'] / (1e3 * ref),
                          'latency_p99_over_reference': lat['p99_ms'] / (1e3 * ref),
                          'closed_loop_over_offline_step_by_step': offline_seconds / loop_seconds}}
     if instructions:
-        report['processes'] = processes(model, world, sample, instructions)
+        report['processes'] = processes(model, world, sample, instructions, startup)
         report['start_up_costs'] = start_up_costs(model)
     return report
 
@@ -228,12 +249,15 @@ def main(argv=None, prog='law-nav bench-planner'):
     parser.add_argument('--processes', type=int, default=0, metavar='N',
                         help='also start the sim and planner as processes: start-up times, then their '
                              'resident memory after N instructions (default 0: skip)')
+    parser.add_argument('--startup-timeout', type=float, default=STARTUP, metavar='S',
+                        help=f'--processes: seconds each process gets to come up (default {STARTUP:g}; '
+                             'importing torch on a loaded machine can take minutes)')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     parser.add_argument('--out', help="also store the report under 'planner' in this JSON file "
                                       '(other keys kept, e.g. docs/bench.json; default: none)')
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    report = bench(args.model, args.world, args.n, args.seed, args.processes)
+    report = bench(args.model, args.world, args.n, args.seed, args.processes, args.startup_timeout)
     report['date'] = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     if args.out:
         path = Path(args.out)

@@ -88,28 +88,42 @@ class LSTMCell(nn.Module):
     def forward(self, x, state):
         """Return the new (h, c)."""
         h, c = state
-        i, f, o, g = self.T(torch.cat([x, h], -1)).chunk(4, -1)
+        return self.gates(self.T(torch.cat([x, h], -1)), c)
+
+    @staticmethod
+    def gates(pre, c):
+        """(h, c) from the gates' pre-activations T [input; h_prev] and c_prev."""
+        i, f, o, g = pre.chunk(4, -1)
         c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)   # eq. 5 / 10b
         return torch.sigmoid(o) * torch.tanh(c), c                    # eq. 6 / 10c
 
 
 class Memory(NamedTuple):
-    """What the decoder attends over: values [x_j; h_j], their projections U x_j + V h_j, mask."""
+    """What the decoder attends over: values [x_j; h_j], their projections U x_j + V h_j, mask.
+
+    ``projected`` (inference only, ``LAW.project``): the values through the weights that read the
+    context z_t, so that a step weights N rows of 5 hidden numbers instead of multiplying z_t by them.
+    """
 
     values: torch.Tensor    # (M, B, N, context)
     keys: torch.Tensor      # (M, B, N, hidden), or None without an aligner
     mask: torch.Tensor      # (M, B, N) bool, True at real words
+    projected: torch.Tensor = None   # (M, B, N, 5 hidden): [T_z z_j; L_z z_j], or None
+
+    def _map(self, f):
+        return Memory(*(None if t is None else f(t) for t in self))
 
     def select(self, index):
         """Keep batch entries ``index`` (beam search reorders hypotheses this way)."""
-        keys = None if self.keys is None else self.keys[:, index]
-        return Memory(self.values[:, index], keys, self.mask[:, index])
+        return self._map(lambda t: t[:, index])
 
     def repeat(self, batch):
         """View a one-sentence memory as ``batch`` copies of it (no copy is made)."""
-        def grow(t):
-            return None if t is None else t.expand(t.shape[0], batch, *t.shape[2:])
-        return Memory(grow(self.values), grow(self.keys), grow(self.mask))
+        return self._map(lambda t: t.expand(t.shape[0], batch, *t.shape[2:]))
+
+    def slots(self):
+        """View a (M, B, ...) memory as (M, B, 1, ...): one for all hypothesis slots of a sentence."""
+        return self._map(lambda t: t[:, :, None])
 
 
 class Noise(NamedTuple):
@@ -134,9 +148,15 @@ class Members(nn.Module):
 
     @classmethod
     def stack(cls, config, states):
-        """Build an M-member model from M single-member state dicts."""
-        model = cls(config, members=len(states))
-        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]})
+        """Build an M-member model from M single-member state dicts.
+
+        The model is built on the meta device (no random initial weights drawn only to be
+        overwritten: a third of loading a 10-member model) and takes the stacked tensors as they are.
+        """
+        with torch.device('meta'):
+            model = cls(config, members=len(states))
+        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]},
+                              assign=True)
         return model
 
 
@@ -225,12 +245,16 @@ class LAW(Members):
         ``s_prev`` may have more batch dimensions than ``memory`` has (M, B, ...): a memory of
         shape (M, B, 1, N) serves (M, B, K) hypotheses of B sentences without copies.
         """
+        alpha = self.attention(memory, s_prev)
+        return (alpha[..., None] * memory.values).sum(-2), alpha             # eq. 7
+
+    def attention(self, memory, s_prev):
+        """The weights alpha_tj of ``attend`` (eq. 8-9)."""
         if memory.keys is None:                                               # no aligner
             beta = memory.values.new_zeros(s_prev.shape[:-1] + memory.mask.shape[-1:])
         else:                                                                 # eq. 9
             beta = self.v(torch.tanh(self.W(s_prev)[..., None, :] + memory.keys))[..., 0]
-        alpha = torch.softmax(beta.masked_fill(~memory.mask, -1e9), -1)      # eq. 8
-        return (alpha[..., None] * memory.values).sum(-2), alpha             # eq. 7
+        return torch.softmax(beta.masked_fill(~memory.mask, -1e9), -1)       # eq. 8
 
     def step(self, memory, state, features, noise=None):
         """One decoder step on world state y_t (M, B, 78): return action logits q_t and the state.
@@ -240,12 +264,37 @@ class LAW(Members):
         q, state, _ = self.step_attending(memory, state, features, noise)
         return q, state
 
+    def project(self, memory):
+        """``memory`` with its values projected through the weights that read z_t (inference).
+
+        The decoder reads z_t only through T_z z_t (its LSTM's gates) and L_z z_t (eq. 10d), and
+        z_t = sum_j alpha_tj z_j; so each step can weight the rows [T_z z_j; L_z z_j], computed
+        once per sentence, instead of multiplying z_t by T_z and L_z: fewer weights read per step.
+        The same sums, added in another order (results agree to float rounding).
+        """
+        H, C = self.config.hidden, self.config.context
+        weight = torch.cat([self.dec.T.weight[:, H:H + C], self.Lz.weight], -1)   # (M, C, 5H)
+        values = memory.values
+        projected = torch.bmm(values.reshape(values.shape[0], -1, C), weight)
+        return memory._replace(projected=projected.view(*values.shape[:-1], 5 * H))
+
     def step_attending(self, memory, state, features, noise=None):
         """``step``, also returning the step's attention weights alpha_tj over the words (M, B, N)."""
         Ey = self.dropout(self.E(features), None if noise is None else noise[:, 0])
-        z, alpha = self.attend(memory, state[0])
-        s, c = self.dec(torch.cat([Ey, z], -1), state)                       # eq. 10a-c
-        out = self.dropout(Ey + self.Ls(s) + self.Lz(z), None if noise is None else noise[:, 1])
+        if memory.projected is not None:                                     # project()ed memory
+            H = self.config.hidden
+            alpha = self.attention(memory, state[0])
+            read = (alpha[..., None] * memory.projected).sum(-2)             # [T_z z_t; L_z z_t]
+            T, C, M = self.dec.T, self.config.context, Ey.shape[0]         # T's rows: [E y; z; s]
+            gates = torch.baddbmm(torch.baddbmm(T.bias, Ey.reshape(M, -1, H), T.weight[:, :H]),
+                                  state[0].reshape(M, -1, H), T.weight[:, H + C:])
+            s, c = self.dec.gates(gates.view(read.shape[:-1] + (4 * H,)) + read[..., :4 * H],
+                                  state[1])                                  # eq. 10a-c
+            out = self.dropout(Ey + self.Ls(s) + read[..., 4 * H:], None if noise is None else noise[:, 1])
+        else:
+            z, alpha = self.attend(memory, state[0])
+            s, c = self.dec(torch.cat([Ey, z], -1), state)                   # eq. 10a-c
+            out = self.dropout(Ey + self.Ls(s) + self.Lz(z), None if noise is None else noise[:, 1])
         q = self.L0(out)                                                     # eq. 10d
         if self.config.head == 'view':                                       # one scorer, 4 views:
             views = features[..., len(ITEM_ORDER):].unflatten(-1, (4, VIEW_FEATURES))

@@ -59,7 +59,7 @@ class Policy:
     def memory(self, tokens, lengths):
         """Encode word ids (B, N) of true lengths (B,) for all members: the Memory (M, B, N)."""
         M, B = self.model.members, len(tokens)
-        return self.model.encode(tokens.expand(M, B, -1), lengths.expand(M, B))
+        return self.model.project(self.model.encode(tokens.expand(M, B, -1), lengths.expand(M, B)))
 
     def encode(self, tokens):
         """Encode one tokenised sentence for all members at once."""

@@ -159,3 +159,35 @@ def test_unknown_head_is_refused():
         assert 'lookaround' in str(e)
     else:
         raise AssertionError('an unknown head was accepted')
+
+
+def test_projected_memory_steps_like_the_attention_it_replaces():
+    """LAW.project (inference): weighting [T_z z_j; L_z z_j] gives the step of z_t = sum alpha z_j.
+
+    Same attention weights and new state, logits equal to float rounding, for every ablation
+    switch and with the (M, B, 1, ...) slot view beam search uses.
+    """
+    configs = [{}, {'init': 'encoder'}, {'aligner': 'high'}, {'aligner': 'none'}, {'encoder': 'uni'},
+               {'encoder': 'none'}, {'head': 'view'}]
+    tokens = torch.randint(2, 12, (3, 4, 5))
+    lengths = torch.tensor([[5, 3, 1, 4]] * 3)
+    y = torch.rand(3, 4, 6, 78)
+    for kw in configs:
+        model = small(members=3, seed=1, **kw)
+        with torch.inference_mode():
+            plain = model.encode(tokens, lengths)
+            projected = model.project(plain)
+            assert projected.projected.shape == (3, 4, 5, 5 * model.config.hidden)
+            a = b = model.initial_state(plain)
+            for t in range(y.shape[2]):
+                qa, a, alpha_a = model.step_attending(plain, a, y[:, :, t])
+                qb, b, alpha_b = model.step_attending(projected, b, y[:, :, t])
+                assert torch.allclose(qa, qb, atol=1e-5), kw
+                assert torch.allclose(alpha_a, alpha_b, atol=1e-6), kw
+                assert all(torch.allclose(x, z, atol=1e-5) for x, z in zip(a, b)), kw
+            slots = model.initial_state(plain)
+            slots = tuple(x[:, :, None].expand(-1, -1, 2, -1) for x in slots)   # 2 hypotheses each
+            qa, _ = model.step(plain.slots(), slots, y[:, :, :2])
+            qb, _ = model.step(projected.slots(), slots, y[:, :, :2])
+            assert qb.shape == (3, 4, 2, 4) and torch.allclose(qa, qb, atol=1e-5), kw
+            assert not torch.equal(qa[:, :, 0], qa[:, :, 1])   # the two hypotheses differ
