@@ -11,6 +11,7 @@ that the actions agree.
 """
 import argparse
 import json
+import math
 import os
 import random
 import re
@@ -157,9 +158,13 @@ def processes(model, world, sample, instructions, timeout=STARTUP):
             out['planner_node_ready_s'] = (ready_logged(planner) or float('nan')) - wall
             out['load_average_at_start_up'] = os.getloadavg()[0]
             t1 = time.perf_counter()
-            for i in range(1, instructions):
-                e = sample[i % len(sample)]
-                first.append(c.instruct(e.text, min_seq=c.reset_to(e.start)))
+            out['rss_mb_after'] = {}      # instructions: [planner, sim], at 1, 10, 100, ...
+            for i in range(1, instructions + 1):
+                if i == instructions or math.log10(i).is_integer():
+                    out['rss_mb_after'][i] = [resident_mb(planner.proc.pid), resident_mb(sim.proc.pid)]
+                if i < instructions:
+                    e = sample[i % len(sample)]
+                    first.append(c.instruct(e.text, min_seq=c.reset_to(e.start)))
             out['instructions'] = len(first)
             out['instructions_per_s_with_resets'] = (len(first) - 1) / (time.perf_counter() - t1)
             out['planner_rss_mb'] = resident_mb(planner.proc.pid)
