@@ -127,8 +127,7 @@ def check_vocab(words, vocab_size):
 @lru_cache(maxsize=8)
 def expected_shapes(config_items):
     """{weight name: shape} of one member of a model with this config (its sizes are bounded)."""
-    with torch.device('meta'):   # shapes only: no weights drawn
-        return {k: v.shape for k, v in LAW(Config(**dict(config_items)), 1).state_dict().items()}
+    return {k: v.shape for k, v in LAW(Config(**dict(config_items)), 1).state_dict().items()}
 
 
 def check_weights(stored, expected):

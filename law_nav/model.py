@@ -148,15 +148,9 @@ class Members(nn.Module):
 
     @classmethod
     def stack(cls, config, states):
-        """Build an M-member model from M single-member state dicts.
-
-        The model is built on the meta device (no random initial weights drawn only to be
-        overwritten: a third of loading a 10-member model) and takes the stacked tensors as they are.
-        """
-        with torch.device('meta'):
-            model = cls(config, members=len(states))
-        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]},
-                              assign=True)
+        """Build an M-member model from M single-member state dicts."""
+        model = cls(config, members=len(states))
+        model.load_state_dict({k: torch.cat([s[k].float() for s in states]) for k in states[0]})
         return model
 
 
