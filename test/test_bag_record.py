@@ -11,10 +11,12 @@ from pathlib import Path
 import pytest
 from conftest import REPO, needs_corpus
 from planner_models import HELD_OUT, held_out_model, mandarin_model
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag, corpus, evaluate, score
+from law_nav.planner_client import planner_client
 
 LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
@@ -268,3 +270,48 @@ def test_every_episode_key_is_documented_with_its_type(models, tmp_path):
             assert isinstance(value, python[kinds[key]]), (key, value)
     assert set(episode['start']) == set(episode['goal']) == {'x', 'y', 'heading'}
     assert (episode['index'], episode['total'], episode['task']) == (0, 1, 'multi')
+
+
+def test_an_instruction_that_times_out_is_listed_as_failed_and_the_run_goes_on(models, tmp_path):
+    """The sim is paused (SIGSTOP) in the middle of one of the run's episodes, until the planner's
+    own timeout ends it; the run goes on with the next example and exits 1 naming it.
+
+    The pause starts only once an action of the running instruction is seen and its outcome is not;
+    if the episode still ended otherwise (its last action was answered before the pause took
+    hold), the sim is resumed at once and a later episode is tried. No pause outlasts the planner's
+    observation_timeout (10 s) by much, so record's own waits (60 s) never run out."""
+    limit, path = 12, tmp_path / 'timeout'
+    proc = record(models, path, '--limit', str(limit), '--split', '0')
+    instructions = []   # (id, actions seen before it)
+    with planner_client('law_nav_watch') as c:
+        c.create_subscription(String, 'instruction',
+                              lambda m: instructions.append((json.loads(m.data)['id'], len(c.actions))),
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                         durability=DurabilityPolicy.VOLATILE))
+        sim, timed_out = child(proc.pid, 'law_nav_sim.sim_node', TIMEOUT), None
+        while timed_out is None:
+            def running():
+                assert proc.poll() is None, proc.communicate()
+                assert len(instructions) < limit - 1, 'no episode could be paused'
+                return instructions and instructions[-1][0] not in c.outcomes and \
+                    len(c.actions) > instructions[-1][1]
+            c.spin_until(running, 'an episode under way', TIMEOUT)
+            ident = instructions[-1][0]
+            os.kill(sim, signal.SIGSTOP)
+            try:
+                c.spin_until(lambda i=ident: i in c.outcomes, f'the outcome of {ident}', TIMEOUT)
+            finally:
+                os.kill(sim, signal.SIGCONT)
+            if c.outcomes[ident]['status'] == 'timeout':
+                timed_out = ident
+        status, out, err = finish(proc)
+    example = timed_out.split('@')[0]
+    lines = err.splitlines()
+    assert status == 1, err
+    assert [line for line in lines if 'failed: ' in line] == \
+        [f'law-nav record: failed: {example}: timeout: {c.outcomes[timed_out]["reason"]}']
+    assert f'law-nav record: recorded {limit - 1} finished episode(s) into {path}' in lines
+    assert not [line for line in lines if 'stopped early' in line], err
+    outcomes = [json.loads(m.data) for t, _, m in bag.messages(path, ('/outcome',))]
+    assert len(outcomes) == limit and outcomes[-1]['id'] != timed_out   # the run went on
+    assert [o['status'] for o in outcomes if o['id'] == timed_out] == ['timeout']
