@@ -5,8 +5,8 @@ from glob import glob
 from setuptools import setup
 
 PACKAGE = 'law_nav'
-NODES = {'sim': 'law_nav_sim.sim_node:main', 'planner': 'law_nav.planner_node:main',
-         'recorder': 'law_nav.recorder_node:main'}
+NODES = {'sim': 'law_nav_sim.sim_node:main', 'planner': 'law_nav.ros.planner_node:main',
+         'recorder': 'law_nav.ros.recorder_node:main'}
 # colcon runs `setup.py install` (or `develop`), and setup.cfg puts the scripts into lib/law_nav/,
 # where `ros2 run law_nav sim` looks. pip builds a wheel instead, whose scripts land in the
 # environment's bin/: there the nodes get names that cannot clash with other programs.

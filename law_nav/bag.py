@@ -32,18 +32,12 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML, YAMLError
 
-STRING, POSE2D = 'std_msgs/msg/String', 'geometry_msgs/msg/Pose2D'
-# topic -> (type, latched, depth): the QoS their publishers offer (msg_docs/), recorded in metadata.yaml.
-# Latched topics are reliable + transient local; the others reliable + volatile.
-TOPICS = {
-    '/episode': (STRING, True, 1),
-    '/instruction': (STRING, False, 1000),
-    '/observation': (STRING, True, 1),
-    '/pose': (POSE2D, True, 1),
-    '/action': (STRING, False, 10),
-    '/episode_end': (STRING, True, 1),
-    '/outcome': (STRING, False, 1000),
-}
+from law_nav_sim.interface import ACTION, EPISODE, EPISODE_END, INSTRUCTION, OBSERVATION, OUTCOME, POSE
+
+# topic -> (type, latched, depth): the QoS their publishers offer (law_nav_sim.interface), recorded
+# in metadata.yaml. Latched topics are reliable + transient local; the others reliable + volatile.
+TOPICS = {f'/{t.name}': (t.type, t.qos.latched, t.qos.depth)
+          for t in (EPISODE, INSTRUCTION, OBSERVATION, POSE, ACTION, EPISODE_END, OUTCOME)}
 STORAGES = {'mcap': (StoragePlugin.MCAP, '.mcap'), 'sqlite3': (StoragePlugin.SQLITE3, '.db3')}
 PARTIAL = '.partial'   # storage files being written, inside the bag directory
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

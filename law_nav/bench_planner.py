@@ -31,10 +31,10 @@ from rclpy.parameter import Parameter
 
 from law_nav import corpus, greedy, progress
 from law_nav.checkpoint import folder_lang, load_policy
-from law_nav.demo import STARTUP, Child, isolate
 from law_nav.options import HelpFormatter
-from law_nav.planner_client import planner_client
-from law_nav.planner_node import PlannerNode, default_model, warm
+from law_nav.ros.planner_client import planner_client
+from law_nav.ros.planner_node import PlannerNode, default_model, warm
+from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, isolate, sim_params
 from law_nav.timing import percentiles, reference_step
 from law_nav_sim.world import CORPUS_WORLDS
 
@@ -121,8 +121,7 @@ def import_seconds(module, names):
 
 def ready_logged(child):
     """The wall-clock time of the child's ``ready`` log line (its node built), or None."""
-    child.log.seek(0)
-    for line in child.log.read().splitlines():
+    for line in child.output().splitlines():
         if (found := READY.search(line)) is not None:
             return float(found.group(1))
     return None
@@ -141,8 +140,7 @@ def processes(model, world, sample, instructions, timeout=STARTUP):
     """
     out = {}
     t0, wall = time.perf_counter(), time.time()
-    sim = Child('sim', 'law_nav_sim.sim_node', [f'world:={world}',
-                                                f'start:=[{",".join(map(str, sample[0].start))}]'])
+    sim = Child('sim', SIM, sim_params(world, sample[0].start))
     planner = None
     try:
         with planner_client('law_nav_bench_processes') as c:
@@ -150,7 +148,7 @@ def processes(model, world, sample, instructions, timeout=STARTUP):
             out['sim_ready_s'] = time.perf_counter() - t0
             out['sim_node_ready_s'] = (ready_logged(sim) or float('nan')) - wall
             t0, wall = time.perf_counter(), time.time()
-            planner = Child('planner', 'law_nav.planner_node', [f'model:={model}'])
+            planner = Child('planner', PLANNER, [f'model:={model}'])
             c.wait_planner(timeout)
             out['planner_ready_s'] = time.perf_counter() - t0
             first = [c.instruct(sample[0].text, min_seq=c.reset_to(sample[0].start))]
@@ -183,8 +181,8 @@ def start_up_costs(model):
     policy = load_policy(model)
     loaded = time.perf_counter()
     warm(policy)
-    return {'planner_imports_s': import_seconds('law_nav.planner_node', ('torch', 'rclpy', 'rclpy.node')),
-            'sim_imports_s': import_seconds('law_nav_sim.sim_node', ('rclpy', 'numpy', 'geometry_msgs.msg')),
+    return {'planner_imports_s': import_seconds(PLANNER, ('torch', 'rclpy', 'rclpy.node')),
+            'sim_imports_s': import_seconds(SIM, ('rclpy', 'numpy', 'geometry_msgs.msg')),
             'model_load_s': loaded - t0, 'warm_up_s': time.perf_counter() - loaded}
 
 
@@ -194,8 +192,7 @@ def bench(model, world, n, seed, instructions=0, startup=STARTUP):
     isolate()
     load = [os.getloadavg()[0]]
     reference = [reference_step()]
-    sim = Child('sim', 'law_nav_sim.sim_node', [f'world:={world}',
-                                                f'start:=[{",".join(map(str, sample[0].start))}]'])
+    sim = Child('sim', SIM, sim_params(world, sample[0].start))
     context = Context()
     rclpy.init(context=context)
     node = PlannerNode(context=context, parameter_overrides=[Parameter('model', value=str(model))])

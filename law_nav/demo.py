@@ -4,27 +4,22 @@ Prints each action and the observation that answers it as they happen, then the 
 --json, the outcome as one JSON object on the last line). Both processes are stopped before it exits.
 """
 import argparse
-import ctypes
 import json
 import os
 import signal
-import subprocess
-import sys
-import tempfile
 
 from law_nav import corpus
-from law_nav.checkpoint import ModelError, folder_lang
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
-from law_nav.planner_client import planner_client
-from law_nav_sim.sim_node import DEFAULT_START
+from law_nav.ros.planner_client import planner_client
+from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, interrupt, isolate, sim_params
+from law_nav_sim.interface import DEFAULT_START
 from law_nav_sim.world import CORPUS_WORLDS, WorldError, load_world
 
 DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
 DEMO_INSTRUCTIONS = {'en': DEMO_INSTRUCTION,   # the same route in each language a model may expect
                      'zh': '右转并往前走到帽架处。左转走到凳子处'}
 HEADING = {0: 'north', 90: 'east', 180: 'south', 270: 'west'}
-STARTUP = 120.0    # seconds for both processes to come up (importing torch on a busy machine)
-STOP = 15.0        # seconds a child gets to exit after Ctrl-C
 
 
 def scenario(world, start, instruction, lang='en'):
@@ -48,16 +43,13 @@ def model_lang(folder):
 
     A folder that cannot be read counts as English here: the planner reports what is wrong with it.
     """
+    if not folder:
+        return 'en'
+    from law_nav.checkpoint import folder_lang  # torch, only to read a given model's language
     try:
-        return folder_lang(folder) if folder else 'en'
+        return folder_lang(folder)
     except ModelError:
         return 'en'
-
-
-def die_with_parent():
-    """In the child, before exec: get SIGTERM when the parent dies, even by SIGKILL (Linux)."""
-    PR_SET_PDEATHSIG = 1
-    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def describe(pose):
@@ -73,59 +65,9 @@ def show_observation(observation):
           + (f', at the {item}' if item else ''), flush=True)
 
 
-class Child:
-    """A child process (sim or planner) with its output in a temporary file.
-
-    With ``show`` its output goes to this process's stdout and stderr instead.
-    """
-
-    def __init__(self, name, module, params, show=False):
-        """Start ``python -m module --ros-args -p ...``."""
-        self.name, self.log = name, None if show else tempfile.TemporaryFile(mode='w+')
-        args = [a for p in params for a in ('-p', p)]
-        self.proc = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *args],
-                                     stdout=self.log, stderr=None if show else subprocess.STDOUT,
-                                     text=True, preexec_fn=die_with_parent)
-
-    def check(self):
-        """Raise RuntimeError with the child's output if it has exited."""
-        if self.proc.poll() is not None:
-            output = '(its output is above)'
-            if self.log is not None:
-                self.log.seek(0)
-                output = self.log.read().strip()
-            raise RuntimeError(f'the {self.name} exited with status {self.proc.returncode}:\n'
-                               + output)
-
-    def stop(self):
-        """Interrupt the child (Ctrl-C), then kill it if it does not exit in time."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-        try:
-            self.proc.wait(STOP)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        if self.log is not None:
-            self.log.close()
-
-
-def interrupt(signum, frame):
-    """Turn a signal into KeyboardInterrupt, so that the children are stopped on the way out."""
-    raise KeyboardInterrupt
-
-
-def isolate():
-    """Keep DDS discovery on this host, and on a domain of its own unless one is set."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
-
-
 def run(world, start, text, planner_params, timeout=STARTUP):
     """Start both processes, follow ``text`` and return its outcome (RuntimeError, TimeoutError)."""
-    children = [Child('sim', 'law_nav_sim.sim_node',
-                      [f'world:={world}', f'start:=[{",".join(map(str, start))}]']),
-                Child('planner', 'law_nav.planner_node', planner_params)]
+    children = [Child('sim', SIM, sim_params(world, start)), Child('planner', PLANNER, planner_params)]
 
     def alive():
         for child in children:

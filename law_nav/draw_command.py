@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 from law_nav import bag, draw, pictures
-from law_nav.checkpoint import ModelError
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError, load_world
 

@@ -26,7 +26,8 @@ from dataclasses import replace
 import torch
 
 from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker, train
-from law_nav.checkpoint import ModelError, load_policy, model_folder
+from law_nav.checkpoint import load_policy
+from law_nav.model_files import ModelError, model_folder
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
 

@@ -13,7 +13,7 @@ import sys
 import torch
 
 from law_nav import draw, pictures
-from law_nav.checkpoint import ModelError
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
 

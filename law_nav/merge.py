@@ -13,7 +13,8 @@ import argparse
 import json
 import sys
 
-from law_nav.checkpoint import ModelError, merge
+from law_nav.checkpoint import merge
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 
 

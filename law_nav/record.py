@@ -24,14 +24,15 @@ from std_msgs.msg import String
 
 from law_nav import corpus, evaluate, progress, score, train
 from law_nav.bag import BagError, BagWriter
-from law_nav.checkpoint import ModelError, check_models, folder_lang
-from law_nav.demo import Child, isolate
+from law_nav.checkpoint import check_models, folder_lang
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
-from law_nav.planner_client import PlannerClient, planner_client
-from law_nav.recorder_node import Recorder
-from law_nav_sim.drive import TIMEOUT
+from law_nav.ros.planner_client import PlannerClient, planner_client
+from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
+from law_nav.ros.recorder_node import Recorder
+from law_nav_sim.client import TIMEOUT
 from law_nav_sim.episode import pose_dict
-from law_nav_sim.sim_node import LATCHED
+from law_nav_sim.interface import EPISODE, publisher
 from law_nav_sim.world import WorldError
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
@@ -115,7 +116,7 @@ class Session:
         self.signals = signals
         self.recorder = Recorder(client, writer)
         self.tape = Tape(self.recorder)
-        self.episode_pub = client.create_publisher(String, 'episode', LATCHED)
+        self.episode_pub = publisher(client, String, EPISODE)
         self.sim = self.planner = self.map = None
         client.guard = self.check
 
@@ -137,8 +138,8 @@ class Session:
     def use_map(self, name, start):
         """Make the sim run world ``name`` and a planner on ``DIR/name`` follow instructions."""
         if self.sim is None:
-            self.sim = Child('sim', 'law_nav_sim.sim_node',
-                             [f'world:={name}', f'start:=[{",".join(map(str, start))}]'])
+            self.sim = Child('sim', SIM,
+                             sim_params(name, start))
         elif self.map != name:
             [result] = self.client.set_parameters(ANSWER, world=name)
             if not result.successful:
@@ -147,7 +148,7 @@ class Session:
             if self.planner is not None:
                 self.planner.stop()
             folder = evaluate.fold_folder(self.models, name)
-            self.planner = Child('planner', 'law_nav.planner_node',
+            self.planner = Child('planner', PLANNER,
                                  [f'model:={folder}', *self.planner_params])
             self.map = name
             c = self.client

@@ -1,6 +1,6 @@
 """Reliability runs through the real processes: soak, burst and faults (``law-nav soak``).
 
-The sim and the planner run as child processes (``law_nav.demo.Child``) and this process is a
+The sim and the planner run as child processes (``law_nav.ros.processes.Child``) and this process is a
 plain rclpy client (``PlannerClient``) that counts every outcome by id, so "exactly one outcome
 per instruction" is checked, not assumed. Each run returns a dict of measured figures;
 ``markdown`` turns them into ``docs/RELIABILITY.md``.
@@ -30,9 +30,9 @@ from std_msgs.msg import String
 
 from law_nav import corpus, score
 from law_nav.bag import BagError
-from law_nav.demo import Child, isolate
 from law_nav.planner import AUTO_ID, BUSY_POLICIES
-from law_nav.planner_client import PlannerClient, planner_client
+from law_nav.ros.planner_client import PlannerClient, planner_client
+from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
 from law_nav_sim.world import WorldError
 
 FINISHED = score.FINISHED
@@ -134,8 +134,8 @@ class Graph:
 
     def start_sim(self):
         """Start (or restart) the sim and wait for its observation."""
-        self.sim = Child('sim', 'law_nav_sim.sim_node',
-                         [f'world:={self.world}', f'start:=[{",".join(map(str, self.start))}]'])
+        self.sim = Child('sim', SIM,
+                         sim_params(self.world, self.start))
         seq = (self.client.observation or {}).get('seq')
         self.client.spin_until(lambda: self.sim.check() is None and self.client.observation is not None
                                and self.client.observation.get('seq') != seq
@@ -147,7 +147,7 @@ class Graph:
         c = self.client
         old = {bytes(i.endpoint_gid) for topic in ('/instruction', '/outcome')
                for i in c.get_subscriptions_info_by_topic(topic) + c.get_publishers_info_by_topic(topic)}
-        self.planner = Child('planner', 'law_nav.planner_node',
+        self.planner = Child('planner', PLANNER,
                              [f'model:={self.model}', *self.planner_params, *params])
 
         def ready():

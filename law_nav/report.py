@@ -17,7 +17,8 @@ import torch
 
 from law_nav import ablations, evaluate, pictures
 from law_nav import progress as progress_bar
-from law_nav.checkpoint import ModelError, load_member
+from law_nav.checkpoint import load_member
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav.train import MAPS
 

@@ -12,18 +12,17 @@ import signal
 import sys
 import time
 
-from law_nav.demo import Child, interrupt
 from law_nav.options import HelpFormatter
-from law_nav_sim.sim_node import DEFAULT_START, DEFAULT_WORLD
+from law_nav.ros.processes import PLANNER, SIM, Child, interrupt, sim_params
+from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
 
 POLL = 0.2   # seconds between checks that both nodes still run
 
 
 def up(world, start, planner_params, show=print):
     """Run the sim and the planner until Ctrl-C, SIGTERM or one of them exits; return the status."""
-    children = [Child('sim', 'law_nav_sim.sim_node',
-                      [f'world:={world}', f'start:=[{",".join(map(str, start))}]'], show=True),
-                Child('planner', 'law_nav.planner_node', planner_params, show=True)]
+    children = [Child('sim', SIM, sim_params(world, start), show=True),
+                Child('planner', PLANNER, planner_params, show=True)]
     try:
         while True:
             for child in children:

@@ -15,30 +15,33 @@ from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from law_nav_sim import rviz
 from law_nav_sim.episode import Episodes, load, pose_dict, start_pose
+from law_nav_sim.interface import (
+    ACTION,
+    ACTION_BACKLOG,
+    DEFAULT_START,
+    DEFAULT_WORLD,
+    DIAGNOSTICS,
+    DIAGNOSTICS_PERIOD,
+    EPISODE_END,
+    MAP_MARKERS,
+    OBSERVATION,
+    PATH,
+    POSE,
+    RESET,
+    ROBOT_POSE,
+    SIM_NODE,
+    publisher,
+    subscription,
+)
 from law_nav_sim.node_main import run_node
 from law_nav_sim.world import WorldError
 
-# /observation, /pose and /episode_end keep their last message for late joiners.
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
-ACTION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
-# The /action subscriptions (the sim's, PlannerClient's) keep a deep backlog: a burst is taken whole
-# and in order (with depth 10, a burst of 20 lost half its actions). Publishers may use ACTION_QOS.
-ACTION_BACKLOG = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                            durability=DurabilityPolicy.VOLATILE)
-DIAGNOSTICS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.VOLATILE)
-DIAGNOSTICS_PERIOD = 1.0   # seconds between /diagnostics messages
-DEFAULT_WORLD = 'demo'
-DEFAULT_START = [0, 0, 90]   # the demo world's sofa corner, facing east along the blue hall
 PARAMETERS = {   # name: (default, description)
     'world': (DEFAULT_WORLD, 'world to load on /reset: grid, jelly, l (SAIL corpus, from '
                              '$LAW_NAV_DATA), demo, or the path of a map XML file'),
@@ -52,21 +55,21 @@ class SimNode(Node):
 
     def __init__(self, **kwargs):
         """Declare the parameters and start the first episode; raise WorldError if they are bad."""
-        super().__init__('sim', **kwargs)
+        super().__init__(SIM_NODE, **kwargs)
         for name, (default, about) in PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=about))
         self.episodes = Episodes()
         first = self.episodes.reset(self._world_param(), self._start_param())
         self.add_on_set_parameters_callback(self._check_parameters)
-        self.observation_pub = self.create_publisher(String, 'observation', LATCHED)
-        self.pose_pub = self.create_publisher(Pose2D, 'pose', LATCHED)
-        self.episode_end_pub = self.create_publisher(String, 'episode_end', LATCHED)
-        self.markers_pub = self.create_publisher(MarkerArray, 'map_markers', LATCHED)
-        self.robot_pose_pub = self.create_publisher(PoseStamped, 'robot_pose', LATCHED)
-        self.path_pub = self.create_publisher(Path, 'path', LATCHED)
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, 'diagnostics', DIAGNOSTICS_QOS)
-        self.action_sub = self.create_subscription(String, 'action', self._on_action, ACTION_BACKLOG)
-        self.create_service(Trigger, 'reset', self._on_reset)
+        self.observation_pub = publisher(self, String, OBSERVATION)
+        self.pose_pub = publisher(self, Pose2D, POSE)
+        self.episode_end_pub = publisher(self, String, EPISODE_END)
+        self.markers_pub = publisher(self, MarkerArray, MAP_MARKERS)
+        self.robot_pose_pub = publisher(self, PoseStamped, ROBOT_POSE)
+        self.path_pub = publisher(self, Path, PATH)
+        self.diagnostics_pub = publisher(self, DiagnosticArray, DIAGNOSTICS)
+        self.action_sub = subscription(self, String, ACTION, self._on_action, ACTION_BACKLOG)
+        self.create_service(Trigger, RESET, self._on_reset)
         self.actions = self.rejected = 0
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._publish_map()

@@ -6,9 +6,9 @@ from contextlib import contextmanager
 
 from live import sim_process
 
-from law_nav.planner_client import planner_client
+from law_nav.ros.planner_client import planner_client
 
-PLANNER = [sys.executable, '-m', 'law_nav.planner_node']
+PLANNER = [sys.executable, '-m', 'law_nav.ros.planner_node']
 TIMEOUT = 60.0   # generous: the machine is shared with training runs
 # A planner that outwaits every test wait: a paused (SIGSTOPped) sim never races its timeout.
 PATIENT = f'observation_timeout:={10 * TIMEOUT}'

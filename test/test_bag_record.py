@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 from conftest import REPO, needs_corpus
+from law_nav.planner_client import planner_client
 from planner_models import HELD_OUT, held_out_model, mandarin_model
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag, corpus, evaluate, score
-from law_nav.planner_client import planner_client
 
 LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
@@ -140,7 +140,7 @@ def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_p
                                          '--split', '1']
     proc = record(models, path, *options)
     wait_for_finished_file(proc, path)
-    os.kill(child(proc.pid, 'law_nav.planner_node'), signal.SIGKILL)
+    os.kill(child(proc.pid, 'law_nav.ros.planner_node'), signal.SIGKILL)
     status, _, err = finish(proc)
     assert status == 1, err
     assert 'the planner exited with status -9' in err and 'run the same command with --resume' in err
@@ -169,7 +169,7 @@ def test_sigterm_finishes_the_open_file_and_stops_the_children(models, tmp_path)
     path = tmp_path / 'term'
     proc = record(models, path, '--limit', '40', '--split', '2')
     wait_for_finished_file(proc, path)
-    kids = [child(proc.pid, m) for m in ('law_nav_sim.sim_node', 'law_nav.planner_node')]
+    kids = [child(proc.pid, m) for m in ('law_nav_sim.sim_node', 'law_nav.ros.planner_node')]
     proc.send_signal(signal.SIGTERM)
     status, _, err = finish(proc)
     assert status == 143, err

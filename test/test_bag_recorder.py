@@ -15,9 +15,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav import bag
-from law_nav.planner_client import planner_client
+from law_nav.ros.planner_client import planner_client
 
-RECORDER = [sys.executable, '-m', 'law_nav.recorder_node']
+RECORDER = [sys.executable, '-m', 'law_nav.ros.recorder_node']
 PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
 
 

@@ -19,8 +19,9 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag, score
-from law_nav.checkpoint import ModelError, load_member, load_policy
+from law_nav.checkpoint import load_member, load_policy
 from law_nav.features import featurize
+from law_nav.model_files import ModelError
 from law_nav.planner import AUTO_ID, Planner, Settings, parse_instruction
 from law_nav_sim.episode import Episodes, observation_problem
 from law_nav_sim.world import ACTIONS, DEMO_WORLD, WorldError, load_world

@@ -10,7 +10,8 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag
-from law_nav.checkpoint import ModelError, load_member, load_policy, model_folder, package_folders
+from law_nav.checkpoint import load_member, load_policy
+from law_nav.model_files import ModelError, model_folder, package_folders
 
 LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 

@@ -10,8 +10,9 @@ from planner_graph import AT_WALL, TIMEOUT, WALK, client
 from planner_models import walker
 
 from law_nav import up
-from law_nav.planner_node import parameters
-from law_nav_sim.sim_node import DEFAULT_START, DEFAULT_WORLD, PARAMETERS
+from law_nav.ros.planner_node import parameters
+from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
+from law_nav_sim.sim_node import PARAMETERS
 
 LAUNCH = REPO / 'launch' / 'law_nav.launch.py'
 UP = [sys.executable, '-m', 'law_nav.cli', 'up']

@@ -8,9 +8,9 @@ import time
 from conftest import REPO, needs_corpus
 from live import sim_process
 
-from law_nav_sim.drive import connect
+from law_nav_sim.client import connect
 from law_nav_sim.episode import Episodes
-from law_nav_sim.sim_node import DEFAULT_START
+from law_nav_sim.interface import DEFAULT_START
 
 DOCS = REPO / 'msg_docs'
 INFRASTRUCTURE = ('/rosout', '/parameter_events', '/sim/')   # every node has these

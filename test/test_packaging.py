@@ -9,7 +9,7 @@ from pathlib import Path
 from conftest import REPO
 from live import sim_process
 
-from law_nav_sim.drive import connect
+from law_nav_sim.client import connect
 
 SOURCES = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'law_nav', 'law_nav_sim',
            'msg_docs', 'rviz', 'launch')

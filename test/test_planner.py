@@ -8,7 +8,8 @@ from planner_graph import AT_WALL, WALK
 from planner_models import HELD_OUT, held_out_model, walker
 
 from law_nav import beam_search, corpus, greedy
-from law_nav.checkpoint import load_policy, training_maps
+from law_nav.checkpoint import load_policy
+from law_nav.model_files import training_maps
 from law_nav.planner import Planner, Settings, parse_instruction, plan
 from law_nav_sim.episode import Episodes
 from law_nav_sim.world import DEMO_WORLD, Pose

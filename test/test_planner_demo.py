@@ -84,7 +84,7 @@ def test_demo_stops_its_children_when_terminated(domain):
     demo = subprocess.Popen(DEMO + ['--model', str(walker())], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, env=env, cwd=REPO)
     deadline = time.monotonic() + 120
-    children = (b'law_nav_sim.sim_node', b'law_nav.planner_node')
+    children = (b'law_nav_sim.sim_node', b'law_nav.ros.planner_node')
     while not all(any(c in cmd for cmd in commands(domain).values()) for c in children):
         assert time.monotonic() < deadline and demo.poll() is None   # the sim and the planner run
         time.sleep(0.05)

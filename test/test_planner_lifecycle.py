@@ -9,8 +9,8 @@ from nav_msgs.msg import Path
 from planner_graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process
 from planner_models import walker
 
-from law_nav.planner_client import planner_client
-from law_nav_sim.sim_node import DIAGNOSTICS_QOS, LATCHED
+from law_nav.ros.planner_client import planner_client
+from law_nav_sim.interface import DIAGNOSTICS_QOS, LATCHED, profile
 
 
 class Lifecycle:
@@ -20,7 +20,7 @@ class Lifecycle:
         self.c, self.diagnostics = c, []
         self.change = c.create_client(ChangeState, '/planner/change_state')
         self.get = c.create_client(GetState, '/planner/get_state')
-        c.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, DIAGNOSTICS_QOS)
+        c.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, profile(DIAGNOSTICS_QOS))
         c.spin_until(lambda: self.change.service_is_ready() and self.get.service_is_ready(),
                      'lifecycle services', TIMEOUT)
 
@@ -111,7 +111,7 @@ def yaw(msg):
 def test_beam_decoding_publishes_its_plan_on_plan():
     plans = []
     with sim_process(), planner_process(walker(), 'decode:=beam', 'beam_width:=2'), client() as c:
-        c.create_subscription(Path, 'plan', plans.append, LATCHED)
+        c.create_subscription(Path, 'plan', plans.append, profile(LATCHED))
         out = c.instruct('go forward', TIMEOUT)
         c.spin_until(lambda: plans, '/plan', TIMEOUT)
     assert (out['status'], out['actions']) == ('stopped', WALK)

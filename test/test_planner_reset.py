@@ -11,7 +11,7 @@ from live import sim_process
 from planner_graph import TIMEOUT, planner_process
 from planner_models import wanderer
 
-from law_nav.planner_client import planner_client
+from law_nav.ros.planner_client import planner_client
 from law_nav_sim.world import Pose, load_world
 
 PARAGRAPH = ['go forward'] * 30     # the wanderer never stops: 30 sentences x max_steps moves

@@ -11,9 +11,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from routes import ROUTES
 from std_msgs.msg import String
 
-from law_nav_sim.drive import connect
+from law_nav_sim.client import connect
+from law_nav_sim.interface import DEFAULT_START, LATCHED, profile
 from law_nav_sim.observation import observe
-from law_nav_sim.sim_node import DEFAULT_START, LATCHED
 from law_nav_sim.world import DEMO_WORLD, Pose, load_world
 
 KEEP_ALL = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -52,7 +52,7 @@ def test_late_joiner_gets_the_current_observation_and_pose(demo):
     with connect('law_nav_late') as late:
         assert late.observation == current
         poses = []
-        late.create_subscription(Pose2D, 'pose', poses.append, LATCHED)
+        late.create_subscription(Pose2D, 'pose', poses.append, profile(LATCHED))
         late.spin_until(lambda: poses, '/pose')
     assert (poses[0].x, poses[0].y) == (1.0, 0.0)
     assert poses[0].theta == pytest.approx(math.radians(180))

@@ -9,8 +9,8 @@ from nav_msgs.msg import Path
 from visualization_msgs.msg import Marker, MarkerArray
 
 from law_nav_sim import rviz
-from law_nav_sim.drive import connect
-from law_nav_sim.sim_node import DEFAULT_START, DIAGNOSTICS_QOS, LATCHED
+from law_nav_sim.client import connect
+from law_nav_sim.interface import DEFAULT_START, DIAGNOSTICS_QOS, LATCHED, profile
 from law_nav_sim.world import load_world
 
 
@@ -20,12 +20,12 @@ class Topics:
     def __init__(self, client):
         self.client, self.markers, self.pose, self.path, self.diagnostics = client, None, None, None, []
         client.create_subscription(MarkerArray, 'map_markers', lambda m: setattr(self, 'markers', m),
-                                   LATCHED)
+                                   profile(LATCHED))
         client.create_subscription(PoseStamped, 'robot_pose', lambda m: setattr(self, 'pose', m),
-                                   LATCHED)
-        client.create_subscription(Path, 'path', lambda m: setattr(self, 'path', m), LATCHED)
+                                   profile(LATCHED))
+        client.create_subscription(Path, 'path', lambda m: setattr(self, 'path', m), profile(LATCHED))
         client.create_subscription(DiagnosticArray, 'diagnostics', self.diagnostics.append,
-                                   DIAGNOSTICS_QOS)
+                                   profile(DIAGNOSTICS_QOS))
 
     def act(self, action, length):
         """Act; wait until /robot_pose shows the answer's pose and /path has ``length`` poses."""

@@ -5,7 +5,7 @@ import subprocess
 import pytest
 from live import SIM, sim_process
 
-from law_nav_sim.drive import connect
+from law_nav_sim.client import connect
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])

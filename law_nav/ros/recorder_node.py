@@ -13,9 +13,9 @@ import time
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from law_nav.bag import TOPICS, BagError, BagWriter
+from law_nav_sim.interface import Qos, profile
 from law_nav_sim.node_main import run_node
 
 DEPTH = 1000   # messages a subscription queues while the writer is busy
@@ -39,9 +39,7 @@ def subscription_qos(latched):
 
     Transient local makes a latched topic's current message recorded too.
     """
-    return QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
-                      else DurabilityPolicy.VOLATILE)
+    return profile(Qos(DEPTH, latched))
 
 
 class Recorder:

@@ -7,9 +7,17 @@ import rclpy
 from rclpy.context import Context
 from std_msgs.msg import String
 
-from law_nav.planner_node import EVERY_OBSERVATION, RELIABLE
-from law_nav_sim.drive import TIMEOUT, SimClient
-from law_nav_sim.sim_node import ACTION_BACKLOG
+from law_nav_sim.client import TIMEOUT, SimClient
+from law_nav_sim.interface import (
+    ACTION,
+    ACTION_BACKLOG,
+    EVERY_OBSERVATION,
+    INSTRUCTION,
+    OBSERVATION,
+    OUTCOME,
+    publisher,
+    subscription,
+)
 
 
 class PlannerClient(SimClient):
@@ -24,13 +32,13 @@ class PlannerClient(SimClient):
         self.outcomes = {}    # id -> outcome dict
         self.actions = []     # every action word seen on /action
         self.on_observation = on_observation
-        self.instruction_pub = self.create_publisher(String, 'instruction', RELIABLE)
-        self.outcome_sub = self.create_subscription(String, 'outcome', self._on_outcome, RELIABLE)
+        self.instruction_pub = publisher(self, String, INSTRUCTION)
+        self.outcome_sub = subscription(self, String, OUTCOME, self._on_outcome)
         # every action of a burst, as the sim takes them (depth 10 kept only the last 10 of 55)
-        self.action_sub = self.create_subscription(String, 'action', self._on_action, ACTION_BACKLOG)
+        self.action_sub = subscription(self, String, ACTION, self._on_action, ACTION_BACKLOG)
         if on_observation:   # every observation, even when callbacks fall behind
-            self.create_subscription(String, 'observation', lambda m: on_observation(json.loads(m.data)),
-                                     EVERY_OBSERVATION)
+            subscription(self, String, OBSERVATION, lambda m: on_observation(json.loads(m.data)),
+                         EVERY_OBSERVATION)
 
     def _on_outcome(self, msg):
         outcome = json.loads(msg.data)

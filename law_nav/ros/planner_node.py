@@ -24,32 +24,30 @@ from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from law_nav.checkpoint import ModelError, load_policy, training_maps
+from law_nav.checkpoint import load_policy
 from law_nav.greedy import SentenceFollower
+from law_nav.model_files import ModelError, training_maps
 from law_nav.planner import Planner, Settings, count
 from law_nav_sim import rviz
+from law_nav_sim.interface import (
+    ACTION,
+    DEFAULT_START,
+    DIAGNOSTICS,
+    DIAGNOSTICS_PERIOD,
+    EVERY_OBSERVATION,
+    INSTRUCTION,
+    OBSERVATION,
+    OUTCOME,
+    PLAN,
+    publisher,
+    subscription,
+)
 from law_nav_sim.node_main import run_node
 from law_nav_sim.observation import observe
-from law_nav_sim.sim_node import (
-    ACTION_QOS,
-    DEFAULT_START,
-    DIAGNOSTICS_PERIOD,
-    DIAGNOSTICS_QOS,
-    LATCHED,
-)
 from law_nav_sim.world import Pose, load_world
 
-# /instruction and /outcome: nothing is dropped while at most 1000 are in flight (a burst of 1000
-# with depth 100 lost 80-90% of them: docs/RELIABILITY.md).
-RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-# /observation as the planner reads it: the latest on joining (transient local), then every one,
-# even while callbacks fall behind (a reset and the answer just before it both arrive).
-EVERY_OBSERVATION = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
@@ -125,8 +123,7 @@ class PlannerNode(LifecycleNode):
         self.active, self.served, self.failure = False, 0, None
         self.steps = StepTimer()
         self._endpoints = []
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, 'diagnostics',
-                                                     DIAGNOSTICS_QOS)
+        self.diagnostics_pub = publisher(self, DiagnosticArray, DIAGNOSTICS)
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._raise = autostart   # a failed configure at start-up raises instead of logging
         if autostart:
@@ -163,14 +160,12 @@ class PlannerNode(LifecycleNode):
                 self.get_logger().error(f'configure failed: {e}')
             return FAILURE
         self.policy = policy
-        self.action_pub = self.create_publisher(String, 'action', ACTION_QOS)
-        self.outcome_pub = self.create_publisher(String, 'outcome', RELIABLE)
-        self.plan_pub = self.create_publisher(PathMsg, 'plan', LATCHED)
+        self.action_pub = publisher(self, String, ACTION)
+        self.outcome_pub = publisher(self, String, OUTCOME)
+        self.plan_pub = publisher(self, PathMsg, PLAN)
         self._endpoints = [self.action_pub, self.outcome_pub, self.plan_pub,
-                           self.create_subscription(String, 'observation', self._on_observation,
-                                                    EVERY_OBSERVATION),
-                           self.create_subscription(String, 'instruction', self._on_instruction,
-                                                    RELIABLE)]
+                           subscription(self, String, OBSERVATION, self._on_observation, EVERY_OBSERVATION),
+                           subscription(self, String, INSTRUCTION, self._on_instruction)]
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
         self.get_logger().info(f'ready: model {self.model} ({policy.model.members} members, '
