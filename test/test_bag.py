@@ -12,6 +12,7 @@ from rosbags.rosbag2 import Reader
 from std_msgs.msg import String
 
 from law_nav import bag
+from law_nav_sim.interface import POSE2D, STRING
 
 
 def sample():
@@ -19,7 +20,7 @@ def sample():
     out = []
     for i in range(2):
         for topic, (msgtype, _, _) in bag.TOPICS.items():
-            msg = Pose2D(x=float(i), y=2.0, theta=1.5) if msgtype == bag.POSE2D \
+            msg = Pose2D(x=float(i), y=2.0, theta=1.5) if msgtype == POSE2D \
                 else String(data=f'{topic} {i} ✓')
             out.append((topic, 1_000 + 10 * len(out), msg))
     return out
@@ -122,7 +123,7 @@ def live_type_hashes():
     try:
         node = rclpy.create_node('law_nav_type_hash', context=context)
         hashes = {}
-        for msgtype, cls in ((bag.STRING, String), (bag.POSE2D, Pose2D)):
+        for msgtype, cls in ((STRING, String), (POSE2D, Pose2D)):
             topic = f'/law_nav_hash_{msgtype.split("/")[-1].lower()}'
             node.create_publisher(cls, topic, 1)
             [info] = node.get_publishers_info_by_topic(topic)
