@@ -17,8 +17,8 @@ from typing import NamedTuple
 import torch
 
 from law_nav.greedy import MAX_STEPS, WORDS, by_length, padded, worlds_table
-from law_nav.model import ACTIONS
-from law_nav.policy import ensemble_probs
+from law_nav.policy import ensemble_probs, into_wall
+from law_nav_sim.world import ACTIONS
 
 BEAM_WORDS = WORDS // 4   # word slots searched together by ``decode`` (each sentence with k hypotheses)
 
@@ -51,7 +51,7 @@ class Search:
     def extend(self, logp, blocked, beam, rows, nxt, table):
         """Keep the ``beam`` best extensions; return the indices (into ``live``) of the parents kept."""
         candidates = [(h.score + logp[i][a], i, a) for i, h in enumerate(self.live)
-                      for a in range(len(ACTIONS)) if not (ACTIONS[a] == 'forward' and blocked[i])]
+                      for a in range(len(ACTIONS)) if not into_wall(a, blocked[i])]
         candidates.sort(key=lambda c: -c[0])
         keep = []
         for score, i, a in candidates[:beam]:

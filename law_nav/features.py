@@ -6,14 +6,14 @@ sight (17) and a blocked flag (1).
 """
 import torch
 
-from law_nav_sim.observation import DIRECTIONS
+from law_nav_sim.world import DIRECTIONS, FLOORS, ITEMS, WALLS
 
-ITEM_ORDER = ('hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel')
-SEEN_ORDER = ('butterfly', 'fish', 'tower', 'concrete', 'yellow', 'flower', 'grass', 'brick',
-              'gravel', 'wood', 'blue') + ITEM_ORDER
+ITEM_ORDER = ITEMS
+SEEN_ORDER = WALLS + FLOORS + ITEMS
 INDEX = {name: i for i, name in enumerate(SEEN_ORDER)}
 VIEW_FEATURES = len(SEEN_ORDER) + 1                          # one direction's 18 numbers
 NUM_FEATURES = len(ITEM_ORDER) + len(DIRECTIONS) * VIEW_FEATURES
+BLOCKED = len(ITEM_ORDER) + len(SEEN_ORDER)   # the forward-blocked flag among the features
 
 
 def direction_counts(view):

@@ -7,15 +7,15 @@ take the same decisions (``test/test_batched_decode.py``).
 """
 import torch
 
-from law_nav.model import ACTIONS
-from law_nav.policy import best_action, ensemble_probs, member_probs
+from law_nav.policy import best_action, ensemble_probs, member_probs, without_walls
 from law_nav.pose_table import PoseTable
 from law_nav_sim.observation import observe
+from law_nav_sim.world import ACTIONS
 
 MAX_STEPS = 50   # per sentence; ends runaway hypotheses
 WORDS = 1024     # word slots (sentences x their longest) decoded together by ``decode``
 COMPACT = 0.75   # a batch is compacted once at most this fraction of its columns still walks
-FORWARD, STOP = ACTIONS.index('forward'), ACTIONS.index('stop')
+STOP = ACTIONS.index('stop')
 
 
 class SentenceFollower:
@@ -82,7 +82,7 @@ def walk(model, table, memory, start, max_steps=MAX_STEPS, ensemble=True):
     for t in range(max_steps):
         y = table.features[rows].expand(model.members, -1, -1)
         q, state = model.step(memory, state, y)
-        probs = probs_of(q).masked_fill(table.blocked[rows][..., None] & (torch.arange(4) == FORWARD), -1.0)
+        probs = without_walls(probs_of(q), table.blocked[rows])
         action = probs.argmax(-1)
         done |= action == STOP
         moves[t][:, live] = torch.where(done, -1, action)

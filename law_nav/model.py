@@ -12,8 +12,7 @@ import torch
 import torch.nn as nn
 
 from law_nav.features import ITEM_ORDER, NUM_FEATURES, VIEW_FEATURES
-
-ACTIONS = ('forward', 'left', 'right', 'stop')
+from law_nav_sim.world import ACTIONS
 
 
 @dataclass

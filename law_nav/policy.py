@@ -4,7 +4,7 @@ from dataclasses import dataclass
 import torch
 
 from law_nav.features import NUM_FEATURES, featurize
-from law_nav.model import ACTIONS
+from law_nav_sim.world import ACTIONS
 
 UNK, PAD = '<unk>', '<pad>'
 
@@ -110,9 +110,19 @@ def member_probs(logits):
     return torch.softmax(logits, -1)
 
 
+FORWARD = ACTIONS.index('forward')
+
+
+def into_wall(action, blocked):
+    """The rule every decoder keeps: action id ``action`` is ``forward`` where forward is blocked."""
+    return action == FORWARD and bool(blocked)
+
+
+def without_walls(probs, blocked):
+    """``probs`` (..., 4) with ``forward`` set to -1 where ``blocked`` (...): ``into_wall`` for tensors."""
+    return probs.masked_fill(blocked[..., None] & (torch.arange(len(ACTIONS)) == FORWARD), -1.0)
+
+
 def best_action(probs, blocked):
     """The most probable action, never ``forward`` into a wall."""
-    p = probs.clone()
-    if blocked:
-        p[ACTIONS.index('forward')] = -1.0
-    return ACTIONS[int(p.argmax())]
+    return ACTIONS[int(without_walls(probs, torch.tensor(bool(blocked))).argmax())]

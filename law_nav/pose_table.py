@@ -8,9 +8,8 @@ from functools import lru_cache
 import torch
 
 from law_nav.features import featurize
-from law_nav.model import ACTIONS
 from law_nav_sim.observation import observe
-from law_nav_sim.world import HEADINGS, Pose
+from law_nav_sim.world import ACTIONS, HEADINGS, Pose
 
 
 @lru_cache(maxsize=64)

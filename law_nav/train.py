@@ -25,11 +25,11 @@ from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member, save_member
 from law_nav.greedy import MAX_STEPS
-from law_nav.model import ACTIONS, LAW, Config, Noise
+from law_nav.model import LAW, Config, Noise
 from law_nav.options import HelpFormatter
 from law_nav.policy import Vocabulary
 from law_nav.pose_table import PoseTable
-from law_nav_sim.world import MIRROR
+from law_nav_sim.world import ACTIONS, MIRROR
 
 MAPS = ('grid', 'jelly', 'l')
 PROTOCOLS = ('vdev', 'vtest', 'default')

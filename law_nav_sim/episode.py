@@ -3,8 +3,8 @@
 The sim node is a thin adapter around ``Episodes``; the JSON it publishes is exactly what
 ``Episodes.reset`` and ``Episodes.act`` return (schemas in ``msg_docs/``).
 """
-from law_nav_sim.observation import DIRECTIONS, observe
-from law_nav_sim.world import ACTIONS, HEADINGS, WorldError, load_world
+from law_nav_sim.observation import observe
+from law_nav_sim.world import ACTIONS, DIRECTIONS, HEADINGS, WorldError, load_world
 
 MAX_ECHO = 40   # characters of a rejected action quoted back in the error
 

@@ -1,7 +1,5 @@
 """What the agent sees from a pose: everything along the four straight lines of sight."""
-from law_nav_sim.world import STEP
-
-DIRECTIONS = {'forward': 0, 'left': -90, 'right': 90, 'behind': 180}
+from law_nav_sim.world import DIRECTIONS, STEP
 
 
 def corridor(world, cell, heading):

@@ -13,6 +13,7 @@ from typing import NamedTuple
 ACTIONS = ('forward', 'left', 'right', 'stop')
 HEADINGS = (0, 90, 180, 270)
 STEP = {0: (0, -1), 90: (1, 0), 180: (0, 1), 270: (-1, 0)}
+DIRECTIONS = {'forward': 0, 'left': -90, 'right': 90, 'behind': 180}   # lines of sight, as turns
 ITEMS = ('hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel')
 FLOORS = ('concrete', 'yellow', 'flower', 'grass', 'brick', 'gravel', 'wood', 'blue')
 WALLS = ('butterfly', 'fish', 'tower')

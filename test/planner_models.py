@@ -9,11 +9,12 @@ import torch
 from conftest import REPO
 
 from law_nav.checkpoint import save_member
-from law_nav.model import ACTIONS, LAW, Config
+from law_nav.features import BLOCKED
+from law_nav.model import LAW, Config
 from law_nav.policy import Vocabulary
+from law_nav_sim.world import ACTIONS
 
 WORDS = ['go', 'forward', 'turn', 'left', 'right', 'walk', 'to', 'the', 'lamp', 'sofa']
-BLOCKED = 6 + 17   # the forward-blocked flag among the 78 features
 HELD_OUT = 'l'     # the map the closed-loop tests decode: no model used on it was trained on it
 
 

@@ -10,9 +10,8 @@ from std_msgs.msg import String
 
 from law_nav import alignment, bag, beam_search, cli, corpus, draw, evaluate, pictures
 from law_nav.checkpoint import load_policy
-from law_nav.model import ACTIONS
 from law_nav_sim.observation import observe
-from law_nav_sim.world import Pose, load_world
+from law_nav_sim.world import ACTIONS, Pose, load_world
 
 DEMO_TEXT = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
 DEFAULT = str(REPO / 'models' / 'default')
