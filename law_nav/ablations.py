@@ -12,7 +12,8 @@ from pathlib import Path
 
 from law_nav import train
 from law_nav.checkpoint import load_member
-from law_nav.train import FOLD_FILE, MAPS
+from law_nav.corpus import MAPS
+from law_nav.train import FOLD_FILE
 
 FOLDER = 'ablations'
 FULL = 'full'

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from law_nav import beam_search, greedy
 from law_nav.corpus import language
-from law_nav.greedy import MAX_STEPS
+from law_nav.policy import MAX_STEPS
 from law_nav_sim.observation import observe
 from law_nav_sim.world import ACTIONS
 

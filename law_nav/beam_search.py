@@ -16,8 +16,8 @@ from typing import NamedTuple
 
 import torch
 
-from law_nav.greedy import MAX_STEPS, WORDS, by_length, padded, worlds_table
-from law_nav.policy import ensemble_probs, into_wall
+from law_nav.policy import MAX_STEPS, WORDS, by_length, ensemble_probs, into_wall, padded
+from law_nav.pose_table import worlds_table
 from law_nav_sim.world import ACTIONS
 
 BEAM_WORDS = WORDS // 4   # word slots searched together by ``decode`` (each sentence with k hypotheses)

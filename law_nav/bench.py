@@ -53,7 +53,7 @@ class LoopPolicy(Policy):
         return torch.stack([probs for probs, _ in out]).mean(0), [st for _, st in out]
 
 
-def bench_train(epochs, members, batch, mirror=True, folds=train.MAPS):
+def bench_train(epochs, members, batch, mirror=True, folds=corpus.MAPS):
     """Seconds for one training epoch per fold, for 1 model and for the batched ensemble."""
     out = {}
     for name in progress.bar(folds, 'training epochs', unit='fold'):   # outside the timed steps
@@ -74,7 +74,7 @@ def bench_train(epochs, members, batch, mirror=True, folds=train.MAPS):
 def shipped_training(models):
     """Wall-clock training time and size of each shipped fold, from its member files' metadata."""
     out = {}
-    for name in train.MAPS:
+    for name in corpus.MAPS:
         files = sorted((Path(models) / name).glob('member-*.pt'))
         if files:
             meta = load_member(files[0])[3]
@@ -100,7 +100,7 @@ def step_by_step_rate(policy, examples):
 
 def bench_decode(models, n):
     """Throughput of greedy and beam, member-00 and the ensemble, and the loop ratio."""
-    name = train.MAPS[0]
+    name = corpus.MAPS[0]
     examples = evaluate.examples_of('single', name)[:n]
     folder = evaluate.fold_folder(models, name)
     ensemble, one = load_policy(folder), load_policy(folder, members=1)
@@ -161,8 +161,8 @@ def bench_scaling(models, sizes=(100, 1000, 3237), members=(1, 5, 10, 20), n=300
     three maps, decoded by the first fold's models; ``over_reference_10000_steps`` is the unit of
     the issue's throughput targets (all 3,237 sentences: greedy within 8x, beam 10 within 16x).
     """
-    folder = evaluate.fold_folder(models, train.MAPS[0])
-    pool = [(e, s) for name in train.MAPS for e, s in evaluate.examples_of('single', name)]
+    folder = evaluate.fold_folder(models, corpus.MAPS[0])
+    pool = [(e, s) for name in corpus.MAPS for e, s in evaluate.examples_of('single', name)]
     out = {'by_sentences': [], 'by_members': []}
 
     def timed(row, key, run, *args):

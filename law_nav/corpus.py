@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 from law_nav_sim.world import (
+    CORPUS_WORLDS,
     MIRROR,
     STEP,
     Pose,
@@ -30,6 +31,7 @@ from law_nav_sim.world import (
     missing_corpus_message,
 )
 
+MAPS = tuple(CORPUS_WORLDS)   # the corpus maps, in the order every table and report lists them
 START_POLICIES = ('right', 'drop', 'zero')
 START_HEADINGS = {'convention': -90, 'h': 0, 'h+90': 90, 'h+180': 180}   # offsets from h
 TURNS_TO_H = {-90: ['right'], 0: [], 90: ['left'], 180: ['left', 'left']}

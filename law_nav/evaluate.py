@@ -25,8 +25,10 @@ from dataclasses import replace
 
 import torch
 
-from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker, train
+from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker
+from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy
+from law_nav.corpus import MAPS
 from law_nav.model_files import ModelError, model_folder
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
@@ -112,7 +114,7 @@ def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, 
                                                  'beam_accuracy': beam_only, **choice}
 
 
-def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None, members=None,
+def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
              predictions=None, start='paragraph', heading='convention', segmentation='gold',
              lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum'):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
@@ -163,14 +165,14 @@ def evaluate(models, task, decode='greedy', beam=10, maps=train.MAPS, limit=None
             **({'speaker': {'speakers': str(speakers), 'maps': chosen}} if speakers is not None else {})}
 
 
-def member_accuracies(models, maps=train.MAPS, limit=None):
+def member_accuracies(models, maps=MAPS, limit=None):
     """Greedy single-sentence accuracy of every member alone, size-weighted over the folds (M,)."""
-    table, correct, n = train.Table(), 0, 0
+    table, correct, n = Table(), 0, 0
     for name in maps:
         policy = load_policy(fold_folder(models, name))
-        data = train.Data([e for e, _ in examples_of('single', name, lang=policy.lang)[:limit]],
+        data = Data([e for e, _ in examples_of('single', name, lang=policy.lang)[:limit]],
                           policy.vocab, table)
-        rows = train.greedy_rows(policy.model, table, data)
+        rows = greedy.greedy_rows(policy.model, table, data)
         correct, n = correct + (rows == data.goal).sum(1), n + len(data)
     return (correct / n).tolist()
 
@@ -197,7 +199,7 @@ def main(argv=None, prog='law-nav evaluate'):
                         help='single sentences or whole paragraphs')
     parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='decoding')
     parser.add_argument('--beam', type=int, default=10, help='beam width (--decode beam)')
-    parser.add_argument('--map', choices=train.MAPS, action='append',
+    parser.add_argument('--map', choices=MAPS, action='append',
                         help='only this test map (repeatable; default: all three)')
     parser.add_argument('--limit', type=int, help='only the first N examples of each map (default: all)')
     parser.add_argument('--members', type=int,
@@ -230,7 +232,7 @@ def main(argv=None, prog='law-nav evaluate'):
     torch.set_num_threads(args.threads)
     out = open(args.predictions, 'w') if args.predictions else None
     try:
-        report = evaluate(args.models, args.task, args.decode, args.beam, args.map or train.MAPS, args.limit,
+        report = evaluate(args.models, args.task, args.decode, args.beam, args.map or MAPS, args.limit,
                           args.members, out, args.start, args.start_heading, args.segmentation, args.lang,
                           args.speaker, args.speaker_weight, args.speaker_norm)
     except (ModelError, WorldError) as e:

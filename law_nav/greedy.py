@@ -7,13 +7,20 @@ take the same decisions (``test/test_batched_decode.py``).
 """
 import torch
 
-from law_nav.policy import best_action, ensemble_probs, member_probs, without_walls
-from law_nav.pose_table import PoseTable
+from law_nav.policy import (
+    MAX_STEPS,
+    WORDS,
+    best_action,
+    by_length,
+    ensemble_probs,
+    member_probs,
+    padded,
+    without_walls,
+)
+from law_nav.pose_table import worlds_table
 from law_nav_sim.observation import observe
 from law_nav_sim.world import ACTIONS
 
-MAX_STEPS = 50   # per sentence; ends runaway hypotheses
-WORDS = 1024     # word slots (sentences x their longest) decoded together by ``decode``
 COMPACT = 0.75   # a batch is compacted once at most this fraction of its columns still walks
 STOP = ACTIONS.index('stop')
 
@@ -97,35 +104,6 @@ def walk(model, table, memory, start, max_steps=MAX_STEPS, ensemble=True):
     return moves, final, stopped
 
 
-def padded(vocab, sentences):
-    """Word ids (B, N), padded with 0, and lengths (B,) of tokenised ``sentences``."""
-    ids = [vocab.ids(tokens) for tokens in sentences]
-    N = max(map(len, ids))
-    return torch.tensor([i + [0] * (N - len(i)) for i in ids]), torch.tensor([len(i) for i in ids])
-
-
-def worlds_table(examples):
-    """A PoseTable over the distinct worlds of ``examples`` [(world, pose, sentences)], keyed by World."""
-    return PoseTable({w: w for w in dict.fromkeys(e[0] for e in examples)})
-
-
-def by_length(vocab, examples, words):
-    """Yield (k, indices of examples) for sentence k = 0, 1, ...: similar lengths together.
-
-    Each group has at most ``words`` word slots (sentences x the longest one): little is padding.
-    """
-    for k in range(max(len(sentences) for *_, sentences in examples)):
-        todo = [i for i, (*_, sentences) in enumerate(examples) if len(sentences) > k]
-        todo.sort(key=lambda i: len(vocab.ids(examples[i][2][k])))
-        group = []
-        for i in todo:
-            if group and (len(group) + 1) * len(vocab.ids(examples[i][2][k])) > words:
-                yield k, group
-                group = []
-            group.append(i)
-        yield k, group
-
-
 def decode(policy, examples, max_steps=MAX_STEPS, words=WORDS, done=None):
     """Follow many instructions at once; ``examples`` are (world, start pose, sentences).
 
@@ -152,3 +130,24 @@ def decode(policy, examples, max_steps=MAX_STEPS, words=WORDS, done=None):
         if done is not None:
             done(len(todo))
     return out
+
+
+def greedy_rows(model, table, data, max_steps=MAX_STEPS, words=WORDS):
+    """Each member walks greedily on its own over ``data``; return the final rows (M, B).
+
+    The walks are ``greedy.walk``'s (what ``greedy.follow`` does with each member alone), in groups
+    of sentences of similar length of at most ``words`` word slots each.
+    """
+    M, final = model.members, data.start.expand(model.members, -1).clone()
+    groups, group = [], []
+    for i in torch.argsort(data.lengths, stable=True).tolist():
+        if group and (len(group) + 1) * int(data.lengths[i]) > words:
+            groups.append(group)
+            group = []
+        group.append(i)
+    for index in map(torch.tensor, groups + [group]):
+        N = int(data.lengths[index].max())
+        with torch.inference_mode():
+            memory = model.encode(data.tokens[index, :N].expand(M, -1, -1), data.lengths[index].expand(M, -1))
+        final[:, index] = walk(model, table, memory, data.start[index], max_steps, ensemble=False)[1]
+    return final

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from law_nav import ablations, alignment, corpus, draw, evaluate, metrics, score
 from law_nav.checkpoint import load_policy
-from law_nav.train import MAPS
+from law_nav.corpus import MAPS
 from law_nav_sim.world import Pose, WorldError, load_world
 
 CATEGORIES = ('success', 'near miss', 'failure')

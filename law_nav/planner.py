@@ -15,7 +15,8 @@ from dataclasses import dataclass, field, fields
 
 from law_nav import beam_search
 from law_nav.corpus import language, split_sentences
-from law_nav.greedy import MAX_STEPS, SentenceFollower
+from law_nav.greedy import SentenceFollower
+from law_nav.policy import MAX_STEPS
 from law_nav_sim.episode import observation_problem
 from law_nav_sim.world import Pose, WorldError, load_world
 

@@ -3,9 +3,11 @@ from dataclasses import dataclass
 
 import torch
 
-from law_nav.features import NUM_FEATURES, featurize
+from law_nav.features import NUM_FEATURES, featurize_tensor
 from law_nav_sim.world import ACTIONS
 
+MAX_STEPS = 50   # per sentence; ends runaway hypotheses
+WORDS = 1024     # word slots (sentences x their longest) decoded together by ``decode``
 UNK, PAD = '<unk>', '<pad>'
 
 
@@ -73,7 +75,7 @@ class Policy:
     @torch.inference_mode()
     def step(self, sentence, state, observations):
         """Given one observation per hypothesis, return (probabilities (B, 4), new state)."""
-        y = torch.tensor([featurize(o) for o in observations]).expand(self.model.members, -1, -1)
+        y = featurize_tensor(observations).expand(self.model.members, -1, -1)
         memory = sentence.memory.repeat(len(observations))
         logits, state = self.model.step(memory, state, y)
         return ensemble_probs(logits)[0], state
@@ -91,7 +93,7 @@ class Policy:
         sentence = self.encode(tokens)
         state, M = self.start(sentence), self.model.members
         probs, weights = [], []
-        for y in torch.tensor([featurize(o) for o in observations]).view(-1, 1, 1, NUM_FEATURES):
+        for y in featurize_tensor(observations).view(-1, 1, 1, NUM_FEATURES):
             logits, state, alpha = self.model.step_attending(sentence.memory, state, y.expand(M, 1, -1))
             probs.append(torch.softmax(logits, -1).mean(0)[0])
             weights.append(alpha.double().mean(0)[0].float())   # exact mean of equal rows
@@ -126,3 +128,27 @@ def without_walls(probs, blocked):
 def best_action(probs, blocked):
     """The most probable action, never ``forward`` into a wall."""
     return ACTIONS[int(without_walls(probs, torch.tensor(bool(blocked))).argmax())]
+
+
+def padded(vocab, sentences):
+    """Word ids (B, N), padded with 0, and lengths (B,) of tokenised ``sentences``."""
+    ids = [vocab.ids(tokens) for tokens in sentences]
+    N = max(map(len, ids))
+    return torch.tensor([i + [0] * (N - len(i)) for i in ids]), torch.tensor([len(i) for i in ids])
+
+
+def by_length(vocab, examples, words):
+    """Yield (k, indices of examples) for sentence k = 0, 1, ...: similar lengths together.
+
+    Each group has at most ``words`` word slots (sentences x the longest one): little is padding.
+    """
+    for k in range(max(len(sentences) for *_, sentences in examples)):
+        todo = [i for i, (*_, sentences) in enumerate(examples) if len(sentences) > k]
+        todo.sort(key=lambda i: len(vocab.ids(examples[i][2][k])))
+        group = []
+        for i in todo:
+            if group and (len(group) + 1) * len(vocab.ids(examples[i][2][k])) > words:
+                yield k, group
+                group = []
+            group.append(i)
+        yield k, group

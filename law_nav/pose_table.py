@@ -42,3 +42,8 @@ class PoseTable:
     def index(self, key, pose):
         """Row of ``pose`` in world ``key``."""
         return self.row[(key, *pose)]
+
+
+def worlds_table(examples):
+    """A PoseTable over the distinct worlds of ``examples`` [(world, pose, sentences)], keyed by World."""
+    return PoseTable({w: w for w in dict.fromkeys(e[0] for e in examples)})

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from law_nav import corpus, evaluate, progress, score, train
+from law_nav import corpus, evaluate, progress, score
 from law_nav.bag import BagError, BagWriter
 from law_nav.checkpoint import check_models, folder_lang
 from law_nav.model_files import ModelError
@@ -233,17 +233,17 @@ def record(args):
 
     The model folders are checked first (ModelError), before anything is started or written.
     """
-    for name in args.map or train.MAPS:
+    for name in args.map or corpus.MAPS:
         check_models(evaluate.fold_folder(args.models, name))
     writer = BagWriter(args.bag, args.storage)
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
               'beam': args.beam if args.decode == 'beam' else 1,
               'paragraph_start': evaluate.STARTS[0] if args.task == 'multi' else None,   # as examples_of
-              'lang': folder_lang(evaluate.fold_folder(args.models, (args.map or train.MAPS)[0]))}
+              'lang': folder_lang(evaluate.fold_folder(args.models, (args.map or corpus.MAPS)[0]))}
     if writer.info and not args.resume:
         raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
     earlier = resumable(args.bag, config) if writer.info else set()
-    todo = [(e, t) for e, t in test_set(args.task, args.map or train.MAPS, args.limit, config['lang'])
+    todo = [(e, t) for e, t in test_set(args.task, args.map or corpus.MAPS, args.limit, config['lang'])
             if e.id not in earlier]
     lines = [f'{len(earlier)} example(s) were finished earlier'] if earlier else []
     lines += [f'ignoring unfinished storage files of a killed recording: {p}' for p in writer.abandoned()]
@@ -274,7 +274,7 @@ def main(argv=None, prog='law-nav record'):
     parser.add_argument('--models', required=True, help='folder of per-map model folders')
     parser.add_argument('--task', choices=('single', 'multi'), default='single',
                         help='single sentences or whole paragraphs')
-    parser.add_argument('--map', choices=train.MAPS, action='append',
+    parser.add_argument('--map', choices=corpus.MAPS, action='append',
                         help='only this test map (repeatable; default: all three)')
     parser.add_argument('--limit', type=int, help='only the first N examples of each map (default: all)')
     parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='planner decoding')

@@ -18,9 +18,9 @@ import torch
 from law_nav import ablations, evaluate, pictures
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member
+from law_nav.corpus import MAPS
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
-from law_nav.train import MAPS
 
 OTHERS = [('Chen & Mooney (2011)', 54.40, 16.18), ('Chen (2012)', 57.28, 19.18),
           ('Kim & Mooney (2012)', 57.22, 20.17), ('Kim & Mooney (2013)', 62.81, 26.57),

@@ -23,15 +23,13 @@ import torch.nn.functional as F
 
 from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
+from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_member, save_member
-from law_nav.greedy import MAX_STEPS
-from law_nav.model import LAW, Config, Noise
+from law_nav.corpus import MAPS
+from law_nav.model import LAW, Config
 from law_nav.options import HelpFormatter
 from law_nav.policy import Vocabulary
-from law_nav.pose_table import PoseTable
-from law_nav_sim.world import ACTIONS, MIRROR
 
-MAPS = ('grid', 'jelly', 'l')
 PROTOCOLS = ('vdev', 'vtest', 'default')
 FOLD_FILE = 'fold.json'   # what a fold was trained from, beside its log: kept when the models are not
 
@@ -87,83 +85,6 @@ def with_mirror_images(examples):
     return list(examples) + [m for m in map(corpus.mirror, examples) if m.actions is not None]
 
 
-class Table(PoseTable):
-    """Every (map, x, y, heading) of the training maps as a row, keyed by map name."""
-
-    def __init__(self, maps=MAPS + tuple(m + MIRROR for m in MAPS)):
-        """Featurize all poses of ``maps`` once (400 rows for the corpus, 800 with its mirrors)."""
-        super().__init__({name: corpus.world(name) for name in maps})
-
-
-class Data:
-    """Examples as padded tensors: word ids (D, N), lengths (D,), pose rows and gold actions (D, T)."""
-
-    def __init__(self, examples, vocab, table):
-        """Pad every example; gold actions are -1 past the end (and everywhere if the path is illegal)."""
-        ids = [vocab.ids(e.tokens) for e in examples]
-        N, T = max(map(len, ids)), max(len(e.path) for e in examples)
-        self.examples = list(examples)
-        self.tokens = torch.tensor([i + [0] * (N - len(i)) for i in ids])
-        self.lengths = torch.tensor([len(i) for i in ids])
-        self.rows = torch.tensor([[table.index(e.map, p) for p in e.path] + [0] * (T - len(e.path))
-                                  for e in examples])
-        gold = [[ACTIONS.index(a) for a in e.actions or []] for e in examples]
-        self.targets = torch.tensor([g + [-1] * (T - len(g)) for g in gold])
-        self.start = self.rows[:, 0]
-        self.goal = torch.tensor([table.index(e.map, e.goal) for e in examples])
-
-    def __len__(self):
-        """Number of examples."""
-        return len(self.examples)
-
-    def bucketed(self, generators, batch):
-        """One epoch of (M, B) index batches: every member sees every example once, in its own order.
-
-        Examples are sorted by (actions, words // 4) with per-member random tie-breaks and cut into
-        batches, so a step's M x B sentences have similar lengths (little padding); each member
-        shuffles its batch order. Member m draws only from ``generators[m]``.
-        """
-        steps = -(-len(self) // batch)
-        key = (self.targets >= 0).sum(1) * 64 + self.lengths // 4
-        orders = []
-        for g in generators:
-            tie = torch.rand(len(self), generator=g)
-            order = torch.argsort(key + tie)
-            order = torch.cat([order, order[:steps * batch - len(self)]]).view(steps, batch)
-            orders.append(order[torch.randperm(steps, generator=g)])
-        index = torch.stack(orders)
-        return [index[:, s] for s in range(steps)]
-
-    def batch(self, index, unk_rate=0.0, generators=None):
-        """Gather examples ``index`` (M, B), trimmed to the longest; word dropout replaces ids by <unk>.
-
-        Member m's word dropout draws from ``generators[m]``, as many numbers whatever the others do.
-        """
-        lengths = self.lengths[index]
-        tokens = self.tokens[index][..., :int(lengths.max())]
-        if unk_rate:
-            u = torch.stack([torch.rand(index.shape[1], self.tokens.shape[1], generator=g)
-                             for g in generators])
-            drop = u[..., :tokens.shape[-1]] < unk_rate
-            tokens = torch.where(drop & (tokens > 0), torch.ones_like(tokens), tokens)
-        targets = self.targets[index]
-        T = int((targets >= 0).sum(-1).max())
-        return tokens, lengths, self.rows[index][..., :T], targets[..., :T]
-
-    def noise(self, config, generators, batch, N, T):
-        """The dropout masks of one batch (``model.Noise``), member m's from ``generators[m]``.
-
-        Each member draws masks for the longest sentence and path of the data, cut to N words and T
-        steps: what member m draws does not depend on the other members' examples.
-        """
-        keep = 1.0 - config.dropout
-        words, steps = [], []
-        for g in generators:
-            words.append(torch.rand(batch, self.tokens.shape[1], config.emb, generator=g)[:, :N])
-            steps.append(torch.rand(self.targets.shape[1], 2, batch, config.hidden, generator=g)[:T])
-        return Noise(*((torch.stack(u) < keep).float() / keep for u in (words, steps)))
-
-
 def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', noise=None):
     """Mean NLL of the gold actions, -log P(a*_t | y_t, x_1:N) (eq. 11), one value per member (M,).
 
@@ -180,31 +101,10 @@ def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', no
     return nll.sum((1, 2)) / real.sum((1, 2))
 
 
-def greedy_rows(model, table, data, max_steps=MAX_STEPS, words=greedy.WORDS):
-    """Each member walks greedily on its own over ``data``; return the final rows (M, B).
-
-    The walks are ``greedy.walk``'s (what ``greedy.follow`` does with each member alone), in groups
-    of sentences of similar length of at most ``words`` word slots each.
-    """
-    M, final = model.members, data.start.expand(model.members, -1).clone()
-    groups, group = [], []
-    for i in torch.argsort(data.lengths, stable=True).tolist():
-        if group and (len(group) + 1) * int(data.lengths[i]) > words:
-            groups.append(group)
-            group = []
-        group.append(i)
-    for index in map(torch.tensor, groups + [group]):
-        N = int(data.lengths[index].max())
-        with torch.inference_mode():
-            memory = model.encode(data.tokens[index, :N].expand(M, -1, -1), data.lengths[index].expand(M, -1))
-        final[:, index] = greedy.walk(model, table, memory, data.start[index], max_steps, ensemble=False)[1]
-    return final
-
-
 def accuracy_per_member(model, table, data, members):
     """Greedy single-sentence accuracy of each member on ``data`` (final x, y and heading exact)."""
     model.eval()
-    rows = greedy_rows(model, table, data)
+    rows = greedy.greedy_rows(model, table, data)
     model.train()
     return (rows == data.goal).float().mean(1)
 

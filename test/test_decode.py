@@ -59,7 +59,8 @@ def test_beam_returns_best_scoring_hypotheses_first():
 
 @needs_corpus
 def test_batched_training_rollout_matches_greedy_follow():
-    from law_nav.train import Data, Table, greedy_rows
+    from law_nav.batch import Data, Table
+    from law_nav.greedy import greedy_rows
     p = policy(members=3, seed=3)
     examples = [e for e in corpus.load_single() if e.actions is not None][:12]
     table = Table()

@@ -63,7 +63,7 @@ def test_beam_plan_is_beam_search_follow_cut_into_sentences():
     world = corpus.world(HELD_OUT)
     for e in sample(corpus.load_paragraphs(), 6):
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        segments = plan(policy, world, e.start, sentences, 4, [greedy.MAX_STEPS] * len(sentences))
+        segments = plan(policy, world, e.start, sentences, 4, [policy.MAX_STEPS] * len(sentences))
         actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
         assert len(segments) == len(sentences)
         assert [a for seg, _ in segments for a in seg] == actions

@@ -5,13 +5,13 @@ import shutil
 from conftest import needs_corpus
 from PIL import Image
 
-from law_nav import ablations, report, train
+from law_nav import ablations, corpus, report, train
 
 TINY = ['--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16', '--emb', '16', '--quiet']
 
 
 def fit(out, *switches):
-    for name in train.MAPS:
+    for name in corpus.MAPS:
         assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
                            *switches]) == 0
 
@@ -52,7 +52,7 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     assert not any('no-aligner' in c for c in commands)                # trained: no command
     results = json.loads(raw.read_text())
     entry = results['ablations']['no-aligner']
-    assert entry['status'] == {m: 'checkpoints' for m in train.MAPS} and len(entry['runs']) == 3
+    assert entry['status'] == {m: 'checkpoints' for m in corpus.MAPS} and len(entry['runs']) == 3
     assert len(entry['member_accuracy']) == 2 and entry['folds']['grid']['differs'] == {}
     assert results['ablations']['uni-encoder']['status']['grid'] == 'log'
     files = {f['file'].split('/')[-1] for f in results['figures']}
@@ -67,8 +67,8 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
         f.unlink()
     assert report.main([*argv, '--from-json']) == 0
     again = json.loads(raw.read_text())['ablations']['no-aligner']
-    assert again['runs'] == entry['runs'] and again['status'] == {m: 'log' for m in train.MAPS}
+    assert again['runs'] == entry['runs'] and again['status'] == {m: 'log' for m in corpus.MAPS}
     assert '68.05 | 25.04 |' in md.read_text() and 'not trained yet' not in [
         line for line in md.read_text().splitlines() if line.startswith('| No aligner')][0]
-    assert ablations.status(models, ablations.ABLATIONS[0]) == {m: 'checkpoints' for m in train.MAPS}
+    assert ablations.status(models, ablations.ABLATIONS[0]) == {m: 'checkpoints' for m in corpus.MAPS}
     capsys.readouterr()
