@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 from conftest import REPO, needs_corpus
-from law_nav.planner_client import planner_client
-from planner_models import HELD_OUT, held_out_model, mandarin_model
+from helpers.models import HELD_OUT, held_out_model, mandarin_model
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag, corpus, evaluate, score
+from law_nav.ros.planner_client import planner_client
 
 LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs

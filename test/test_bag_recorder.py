@@ -3,21 +3,19 @@ import json
 import re
 import signal
 import subprocess
-import sys
 import time
 
-from live import sim_process
+from helpers.graph import AT_WALL, TIMEOUT, WALK, client, planner_process, warm_up
+from helpers.models import walker
+from helpers.processes import RECORDER, sim_process
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from planner_graph import AT_WALL, TIMEOUT, WALK, client, planner_process, warm_up
-from planner_models import walker
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav import bag
 from law_nav.ros.planner_client import planner_client
 
-RECORDER = [sys.executable, '-m', 'law_nav.ros.recorder_node']
 PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
 
 

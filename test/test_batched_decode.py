@@ -9,7 +9,7 @@ the other decoder switches.
 import pytest
 import torch
 from conftest import needs_corpus
-from planner_models import HELD_OUT, held_out_model
+from helpers.models import HELD_OUT, held_out_model
 
 from law_nav import beam_search, corpus, evaluate, greedy
 from law_nav.checkpoint import load_policy

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from conftest import REPO
-from planner_models import walker
+from helpers.models import walker
 
 FASTDDS = shutil.which('fastdds') or str(Path(sys.executable).with_name('fastdds'))
 

@@ -1,6 +1,6 @@
 import pytest
 from conftest import CORPUS_REASON, MISSING
-from routes import ITEMS_SEEN, ROUTES
+from helpers.routes import ITEMS_SEEN, ROUTES
 
 from law_nav_sim.episode import Episodes
 from law_nav_sim.observation import observe

@@ -1,4 +1,4 @@
-"""A model with hand-set weights (planner_models.save_reader) whose decisions are worked out by hand.
+"""A model with hand-set weights (helpers.models.save_reader) whose decisions are worked out by hand.
 
 The reader's logits are forward 3F, left 3L - 5 + 5b, right 3R - 5 + 5b, stop 1 (F, L, R: the
 share of go/forward/walk, left, right words in the sentence; b = 1 when forward is blocked). On the
@@ -19,7 +19,7 @@ from queue import Queue
 
 import pytest
 import torch
-from planner_models import reader
+from helpers.models import reader
 
 from law_nav import beam_search, greedy
 from law_nav.checkpoint import load_policy

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 import torch
+from helpers.models import walker
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from planner_models import walker
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 

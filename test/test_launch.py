@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 from conftest import REPO
-from planner_graph import AT_WALL, TIMEOUT, WALK, client
-from planner_models import walker
+from helpers.graph import AT_WALL, TIMEOUT, WALK, client
+from helpers.models import walker
 
 from law_nav import up
 from law_nav.ros.planner_node import parameters

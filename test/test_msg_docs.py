@@ -6,7 +6,7 @@ import sys
 import time
 
 from conftest import REPO, needs_corpus
-from live import sim_process
+from helpers.processes import sim_process
 
 from law_nav_sim.client import connect
 from law_nav_sim.episode import Episodes

@@ -6,10 +6,9 @@ import time
 
 import pytest
 import rclpy
-from live import SIM, STOP_TIMEOUT, sim_process
-from planner_graph import PLANNER
-from planner_models import walker
-from test_bag_recorder import RECORDER
+from helpers.graph import PLANNER
+from helpers.models import walker
+from helpers.processes import RECORDER, SIM, STOP_TIMEOUT, sim_process
 
 from law_nav_sim import node_main
 

@@ -1,39 +1,17 @@
 """The package installs the way users consume it: colcon build + ros2 run, and pip install."""
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
-from conftest import REPO
-from live import sim_process
+from helpers.processes import copy_source, run, sim_process
 
 from law_nav_sim.client import connect
 
-SOURCES = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'law_nav', 'law_nav_sim',
-           'msg_docs', 'rviz', 'launch')
 ROS_RUN = ("from ament_index_python.packages import get_package_prefix as p; "
            "print(p('law_nav') + '/lib/law_nav/sim')")   # how `ros2 run law_nav sim` resolves
 WHERE = 'import law_nav_sim; print(law_nav_sim.__file__)'
-
-
-def copy_source(dest):
-    """Copy the package sources (builds write into the source tree, so never build in REPO)."""
-    dest.mkdir(parents=True)
-    for name in SOURCES:
-        src = REPO / name
-        if src.is_dir():
-            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns('__pycache__'))
-        else:
-            shutil.copy2(src, dest / name)
-    return dest
-
-
-def run(args, **kwargs):
-    done = subprocess.run(args, capture_output=True, text=True, timeout=120, **kwargs)
-    assert done.returncode == 0, f'{args}\n{done.stdout}\n{done.stderr}'
-    return done.stdout
 
 
 def assert_sim_serves(command, env):

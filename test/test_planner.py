@@ -1,41 +1,18 @@
 """The planner's logic without ROS: the real sim bookkeeping (Episodes) in this process."""
-import queue
-import random
 
 import pytest
 from conftest import REPO, needs_corpus
-from planner_graph import AT_WALL, WALK
-from planner_models import HELD_OUT, held_out_model, walker
+from helpers.graph import AT_WALL, WALK
+from helpers.loop import InProcess
+from helpers.models import HELD_OUT, held_out_model, held_out_sample, walker
 
 from law_nav import beam_search, corpus, greedy
 from law_nav.checkpoint import load_policy
 from law_nav.model_files import training_maps
 from law_nav.planner import Planner, Settings, parse_instruction, plan
+from law_nav.policy import MAX_STEPS
 from law_nav_sim.episode import Episodes
 from law_nav_sim.world import DEMO_WORLD, Pose
-
-
-class InProcess:
-    """A Planner wired straight to an Episodes sim: each action is answered at once."""
-
-    def __init__(self, policy, **settings):
-        self.sim, self.outcomes = Episodes(), queue.Queue()
-        self.planner = Planner(policy, Settings(**settings), self.act, self.outcomes.put)
-
-    def act(self, action):
-        self.planner.observe(self.sim.act(action)[0])
-
-    def reset(self, world, start):
-        self.planner.observe(self.sim.reset(world, list(start)))
-
-    def run(self, data):
-        self.planner.instruct(data)
-        return self.outcomes.get(timeout=60)
-
-
-def sample(examples, n, seed=4):
-    examples = [e for e in examples if e.map == HELD_OUT]
-    return random.Random(seed).sample(examples, n)
 
 
 def as_poses(outcome):
@@ -47,7 +24,7 @@ def test_closed_loop_equals_offline_greedy_in_process():
     policy = load_policy(held_out_model())
     loop = InProcess(policy)
     world = corpus.world(HELD_OUT)
-    for e in sample(corpus.load_single(), 40) + sample(corpus.load_paragraphs(), 5):
+    for e in held_out_sample(corpus.load_single(), 40) + held_out_sample(corpus.load_paragraphs(), 5):
         loop.reset(HELD_OUT, e.start)
         out = loop.run(e.text)
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
@@ -61,9 +38,9 @@ def test_closed_loop_equals_offline_greedy_in_process():
 def test_beam_plan_is_beam_search_follow_cut_into_sentences():
     policy = load_policy(held_out_model())
     world = corpus.world(HELD_OUT)
-    for e in sample(corpus.load_paragraphs(), 6):
+    for e in held_out_sample(corpus.load_paragraphs(), 6):
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        segments = plan(policy, world, e.start, sentences, 4, [policy.MAX_STEPS] * len(sentences))
+        segments = plan(policy, world, e.start, sentences, 4, [MAX_STEPS] * len(sentences))
         actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
         assert len(segments) == len(sentences)
         assert [a for seg, _ in segments for a in seg] == actions
@@ -75,7 +52,7 @@ def test_beam_mode_closed_loop_equals_offline_beam():
     policy = load_policy(held_out_model())
     loop = InProcess(policy, decode='beam', beam_width=4)
     world = corpus.world(HELD_OUT)
-    for e in sample(corpus.load_single(), 15) + sample(corpus.load_paragraphs(), 4):
+    for e in held_out_sample(corpus.load_single(), 15) + held_out_sample(corpus.load_paragraphs(), 4):
         loop.reset(HELD_OUT, e.start)
         out = loop.run(e.text)
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]

@@ -1,7 +1,7 @@
 """The planner's ``attention`` parameter: each decision's weights over the words, in the outcome."""
 import torch
 from conftest import REPO
-from test_planner import InProcess
+from helpers.loop import InProcess
 
 from law_nav import alignment
 from law_nav.checkpoint import load_policy

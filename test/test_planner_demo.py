@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 from conftest import REPO
-from planner_graph import AT_WALL, WALK
-from planner_models import mandarin_model, walker
+from helpers.graph import AT_WALL, WALK
+from helpers.models import mandarin_model, walker
 
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS
 

@@ -3,8 +3,8 @@ import json
 import re
 
 from conftest import REPO
-from planner_graph import TIMEOUT, client, planner_process
-from planner_models import walker
+from helpers.graph import TIMEOUT, client, planner_process
+from helpers.models import walker
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 

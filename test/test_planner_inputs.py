@@ -2,18 +2,19 @@
 import json
 
 import pytest
-from live import sim_process
-from planner_graph import (
+from helpers.graph import (
     AT_WALL,
     PATIENT,
     TIMEOUT,
     WALK,
+    cdr_string,
     client,
     first_action_of,
     paused,
     planner_process,
 )
-from planner_models import walker
+from helpers.models import walker
+from helpers.processes import sim_process
 from std_msgs.msg import String
 
 
@@ -23,11 +24,6 @@ def queueing(module_domain):
     with sim_process() as sim, planner_process(walker(), 'queue_size:=1', PATIENT) as planner, client() as c:
         assert c.instruct('go forward', TIMEOUT)['final_pose'] == AT_WALL   # where each case starts
         yield sim, planner, c
-
-
-def cdr_string(raw):
-    """A serialized std_msgs/String holding ``raw`` bytes as they are (not necessarily UTF-8)."""
-    return b'\x00\x01\x00\x00' + (len(raw) + 1).to_bytes(4, 'little') + raw + b'\x00'
 
 
 BAD = {

@@ -2,12 +2,12 @@
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from helpers.graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process
+from helpers.models import walker
+from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
-from live import sim_process
 from nav_msgs.msg import Path
-from planner_graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process
-from planner_models import walker
 
 from law_nav.ros.planner_client import planner_client
 from law_nav_sim.interface import DIAGNOSTICS_QOS, LATCHED, profile

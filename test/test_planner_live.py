@@ -1,12 +1,10 @@
 """The planner node over real DDS: sim and planner subprocesses, a plain rclpy client here."""
 import os
-import random
 import signal
 
 import pytest
 from conftest import needs_corpus
-from live import sim_process
-from planner_graph import (
+from helpers.graph import (
     AT_WALL,
     PATIENT,
     TIMEOUT,
@@ -18,22 +16,21 @@ from planner_graph import (
     planner_process,
     warm_up,
 )
-from planner_models import HELD_OUT, held_out_model, walker
+from helpers.models import HELD_OUT, held_out_model, held_out_sample, walker
+from helpers.processes import sim_process
 
 from law_nav import beam_search, corpus, greedy
 from law_nav.checkpoint import load_policy
 from law_nav_sim.world import DEMO_WORLD, Pose
 
 
-def sample(examples, n, seed=11):
-    return random.Random(seed).sample([e for e in examples if e.map == HELD_OUT], n)
-
-
 def cases(singles, paragraphs):
     """(example, instruction, sentence tokens): texts the planner splits, and paragraphs also as
     their own corpus sentences, the way ``law-nav evaluate`` decodes them."""
     by_id = {e.id: e for e in corpus.load_single()}
-    for e in sample(corpus.load_single(), singles) + sample(corpus.load_paragraphs(), paragraphs):
+    picked = held_out_sample(corpus.load_single(), singles, seed=11) + \
+        held_out_sample(corpus.load_paragraphs(), paragraphs, seed=11)
+    for e in picked:
         yield e, e.text, [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
         if e.sentence_ids:
             own = [by_id[i] for i in e.sentence_ids]

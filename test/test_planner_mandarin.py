@@ -9,9 +9,9 @@ import re
 
 import pytest
 from conftest import REPO, needs_corpus
-from live import sim_process
-from planner_graph import TIMEOUT, client, planner_process
-from planner_models import HELD_OUT, MANDARIN, mandarin_model
+from helpers.graph import TIMEOUT, client, planner_process
+from helpers.models import HELD_OUT, MANDARIN, mandarin_model
+from helpers.processes import sim_process
 
 from law_nav import corpus, greedy
 from law_nav.checkpoint import load_policy

@@ -2,10 +2,9 @@
 import sys
 from pathlib import Path
 
-from live import sim_process
-from planner_graph import AT_WALL, TIMEOUT, WALK, client
-from planner_models import save_walker
-from test_packaging import copy_source, run
+from helpers.graph import AT_WALL, TIMEOUT, WALK, client
+from helpers.models import save_walker
+from helpers.processes import copy_source, run, sim_process
 
 
 def sourced_env(workspace):

@@ -1,4 +1,4 @@
-"""The planner over real DDS with the hand-set reader model (planner_models.save_reader), whose
+"""The planner over real DDS with the hand-set reader model (helpers.models.save_reader), whose
 actions depend on the words: how an input is parsed shows in what the planner does.
 
 Every case starts at the demo start (0, 0, 90), halls ahead: "go forward" (any share of go/forward
@@ -13,13 +13,13 @@ import subprocess
 import pytest
 import torch
 from conftest import REPO
-from live import sim_process
-from planner_graph import (
+from helpers.graph import (
     AT_WALL,
     PATIENT,
     PLANNER,
     TIMEOUT,
     WALK,
+    cdr_string,
     client,
     first_action_of,
     only_one_sim,
@@ -27,9 +27,9 @@ from planner_graph import (
     planner_process,
     warm_up,
 )
-from planner_models import reader
+from helpers.models import reader
+from helpers.processes import sim_process
 from std_msgs.msg import String
-from test_planner_inputs import cdr_string
 
 START = {'x': 0, 'y': 0, 'heading': 90}
 

@@ -7,9 +7,9 @@ poses from before the reset only, and the next instruction must start from the s
 import os
 import random
 
-from live import sim_process
-from planner_graph import TIMEOUT, planner_process
-from planner_models import wanderer
+from helpers.graph import TIMEOUT, planner_process
+from helpers.models import wanderer
+from helpers.processes import sim_process
 
 from law_nav.ros.planner_client import planner_client
 from law_nav_sim.world import Pose, load_world

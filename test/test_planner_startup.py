@@ -4,8 +4,8 @@ import time
 
 import pytest
 from conftest import REPO
-from planner_graph import PLANNER, planner_process
-from planner_models import walker
+from helpers.graph import PLANNER, planner_process
+from helpers.models import walker
 
 
 @pytest.mark.parametrize('param, reason', [

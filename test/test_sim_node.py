@@ -6,9 +6,9 @@ import random
 import pytest
 from conftest import CORPUS_REASON, MISSING, needs_corpus
 from geometry_msgs.msg import Pose2D
-from live import sim_process
+from helpers.processes import sim_process
+from helpers.routes import ROUTES
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from routes import ROUTES
 from std_msgs.msg import String
 
 from law_nav_sim.client import connect

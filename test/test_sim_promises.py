@@ -7,7 +7,7 @@ import pytest
 import rclpy
 from conftest import REPO, needs_corpus
 from geometry_msgs.msg import Pose2D
-from live import SIM, sim_process
+from helpers.processes import SIM, sim_process
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy

@@ -4,7 +4,7 @@ import math
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from live import sim_process
+from helpers.processes import sim_process
 from nav_msgs.msg import Path
 from visualization_msgs.msg import Marker, MarkerArray
 

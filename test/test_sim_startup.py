@@ -3,7 +3,7 @@ import signal
 import subprocess
 
 import pytest
-from live import SIM, sim_process
+from helpers.processes import SIM, sim_process
 
 from law_nav_sim.client import connect
 

@@ -5,7 +5,7 @@ The long runs (docs/RELIABILITY.md) come from the same library calls with bigger
 import random
 
 from conftest import REPO, needs_corpus
-from planner_models import HELD_OUT
+from helpers.models import HELD_OUT
 
 from law_nav import reliability, soak
 from law_nav.cli import COMMANDS

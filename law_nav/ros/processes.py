@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 SIM = 'law_nav_sim.sim_node'            # the modules that ``python -m`` runs as nodes
 PLANNER = 'law_nav.ros.planner_node'
@@ -42,9 +43,10 @@ class Child:
     stderr instead.
     """
 
-    def __init__(self, name, module, params=(), show=False, env=None, cwd=None, stop_timeout=STOP):
-        """Start the process."""
-        self.name, self.stop_timeout = name, stop_timeout
+    def __init__(self, name, module, params=(), show=False, env=None, cwd=None, stop_timeout=STOP,
+                 dump_stacks=False):
+        """Start the process; with ``dump_stacks`` a child that ignores Ctrl-C gets SIGUSR1 first."""
+        self.name, self.stop_timeout, self.dump_stacks = name, stop_timeout, dump_stacks
         self.log = None if show else tempfile.TemporaryFile(mode='w+')
         args = ['--ros-args'] + [a for p in params for a in ('-p', p)] if params else []
         self.proc = subprocess.Popen(command(module) + args, stdout=self.log,
@@ -72,6 +74,9 @@ class Child:
         try:
             return self.proc.wait(self.stop_timeout)
         except subprocess.TimeoutExpired:
+            if self.dump_stacks:
+                self.proc.send_signal(signal.SIGUSR1)   # run_node: every thread's stack to the log
+                time.sleep(2)
             self.proc.kill()
             return self.proc.wait()
 

@@ -4,8 +4,7 @@ import signal
 import sys
 from contextlib import contextmanager
 
-from live import sim_process
-
+from helpers.processes import sim_process
 from law_nav.ros.planner_client import planner_client
 
 PLANNER = [sys.executable, '-m', 'law_nav.ros.planner_node']
@@ -63,3 +62,8 @@ def first_action_of(c, text, ident, **kwargs):
     seen = len(c.actions)
     c.send(text, ident, **kwargs)
     c.spin_until(lambda: len(c.actions) > seen, f'first action of {ident}', TIMEOUT)
+
+
+def cdr_string(raw):
+    """A serialized std_msgs/String holding ``raw`` bytes as they are (not necessarily UTF-8)."""
+    return b'\x00\x01\x00\x00' + (len(raw) + 1).to_bytes(4, 'little') + raw + b'\x00'

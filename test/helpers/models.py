@@ -1,4 +1,5 @@
 """Model folders for the planner tests: a scripted walker, a tiny trained model, a shipped one."""
+import random
 import subprocess
 import sys
 import tempfile
@@ -141,3 +142,8 @@ def save_reader(folder, members=2):
 def reader():
     """A reader model folder, made once per test process."""
     return save_reader(Path(tempfile.mkdtemp(prefix='law_nav_reader_')))
+
+
+def held_out_sample(examples, n, seed=4):
+    """``n`` of ``examples`` on the held-out map, drawn with ``seed``."""
+    return random.Random(seed).sample([e for e in examples if e.map == HELD_OUT], n)
