@@ -15,10 +15,8 @@ import json
 import sys
 import time
 from dataclasses import fields
-from pathlib import Path
 
 import torch
-from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path as PathMsg
 from rcl_interfaces.msg import ParameterDescriptor
@@ -28,7 +26,7 @@ from std_msgs.msg import String
 
 from law_nav.checkpoint import load_policy
 from law_nav.greedy import SentenceFollower
-from law_nav.model_files import ModelError, training_maps
+from law_nav.model_files import ModelError, package_folders, training_maps
 from law_nav.planner import Planner, Settings, count
 from law_nav_sim import rviz
 from law_nav_sim.interface import (
@@ -53,13 +51,9 @@ SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FA
 
 def default_model():
     """The installed ``share/law_nav/models/default``, else the source checkout's ``models/default``."""
-    try:
-        installed = Path(get_package_share_directory('law_nav')) / 'models' / 'default'
-        if installed.is_dir():
-            return str(installed)
-    except (PackageNotFoundError, OSError):   # not installed, or AMENT_PREFIX_PATH unset
-        pass
-    return str(Path(__file__).resolve().parents[1] / 'models' / 'default')
+    *installed, checkout = package_folders()
+    return str(next((f / 'models' / 'default' for f in installed if (f / 'models' / 'default').is_dir()),
+                    checkout / 'models' / 'default'))
 
 
 THREADS = (1, 'torch CPU threads; one decision at a time runs fastest on one, above all on a busy '
