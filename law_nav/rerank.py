@@ -10,8 +10,8 @@ validation sentences or paragraphs of the follower's own fold (``validation``), 
 from typing import NamedTuple
 
 from law_nav import beam_search, corpus, metrics, speaker, train
-from law_nav.checkpoint import ModelError
-from law_nav.greedy import worlds_table
+from law_nav.model_files import ModelError
+from law_nav.pose_table import worlds_table
 
 WEIGHTS = tuple(round(0.1 * i, 1) for i in range(10))
 NORMS = ('sum', 'word')

@@ -18,10 +18,11 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from law_nav import checkpoint, train
+from law_nav.batch import Data, Table
 from law_nav.features import NUM_FEATURES
-from law_nav.model import ACTIONS, Linear, LSTMCell, Members
+from law_nav.model import Linear, LSTMCell, Members
 from law_nav.policy import Vocabulary
-from law_nav_sim.world import MIRROR
+from law_nav_sim.world import ACTIONS, MIRROR
 
 END = '</s>'                  # the end-of-sentence word, id 2 of a speaker vocabulary
 FORMAT = 'law_nav/speaker-1'
@@ -155,8 +156,8 @@ def fit(train_set, valid_set, config, members=2, epochs=30, batch=16, lr=1e-3, s
     """
     vocab = vocabulary(train_set)
     config = SpeakerConfig(**{**config, 'vocab_size': len(vocab)})
-    table = train.Table()
-    data, valid = train.Data(train_set, vocab, table), train.Data(valid_set, vocab, table)
+    table = Table()
+    data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
     gens = [torch.Generator().manual_seed(train.member_seed(seed, m)) for m in range(members)]
     torch.manual_seed(seed)
     model = Speaker(config, members).train()

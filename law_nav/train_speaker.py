@@ -14,8 +14,9 @@ from pathlib import Path
 import torch
 
 from law_nav import corpus, speaker
+from law_nav.corpus import MAPS
 from law_nav.options import HelpFormatter
-from law_nav.train import MAPS, PROTOCOLS
+from law_nav.train import PROTOCOLS
 
 
 def main(argv=None, prog='law-nav train-speaker'):

@@ -10,8 +10,10 @@ import torch
 from conftest import needs_corpus
 
 from law_nav import beam_search, cli, corpus, evaluate, rerank, speaker, train
-from law_nav.checkpoint import ModelError, load_policy, save_member
-from law_nav.greedy import worlds_table
+from law_nav.batch import Data, Table
+from law_nav.checkpoint import load_policy, save_member
+from law_nav.model_files import ModelError
+from law_nav.pose_table import worlds_table
 
 FOLD = ['--protocol', 'vdev', '--held-out', 'l', '--limit', '60', '--hidden', '8', '--emb', '8',
         '--members', '2', '--quiet']
@@ -70,8 +72,8 @@ def test_a_speaker_file_round_trips_and_foreign_files_are_refused(trained, tmp_p
 def test_the_speaker_score_is_a_proper_log_probability_of_the_sentence(trained):
     model, vocab, _ = speaker.load(trained[1])
     examples, found = sentences(6)
-    table = train.Table()
-    data = train.Data(found, vocab, table)
+    table = Table()
+    data = Data(found, vocab, table)
     index = torch.arange(len(found)).expand(model.members, -1)
     tokens, lengths, rows, actions = data.batch(index)
     words, targets = speaker.teacher_forced(tokens, lengths)
