@@ -13,7 +13,7 @@ from pathlib import Path
 from law_nav import train
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
-from law_nav.train import FOLD_FILE
+from law_nav.folds import FOLD_FILE
 
 FOLDER = 'ablations'
 FULL = 'full'

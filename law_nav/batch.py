@@ -88,3 +88,8 @@ class Data:
             words.append(torch.rand(batch, self.tokens.shape[1], config.emb, generator=g)[:, :N])
             steps.append(torch.rand(self.targets.shape[1], 2, batch, config.hidden, generator=g)[:T])
         return Noise(*((torch.stack(u) < keep).float() / keep for u in (words, steps)))
+
+
+def member_seed(seed, m):
+    """The seed of member m's own random numbers (initial weights, shuffles, dropout)."""
+    return seed * 100_003 + m

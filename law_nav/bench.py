@@ -21,7 +21,7 @@ from pathlib import Path
 
 import torch
 
-from law_nav import corpus, evaluate, greedy, progress, timing, train
+from law_nav import corpus, evaluate, folds, greedy, progress, timing, train
 from law_nav.checkpoint import load_member, load_policy
 from law_nav.model import LAW
 from law_nav.options import HelpFormatter
@@ -57,8 +57,8 @@ def bench_train(epochs, members, batch, mirror=True, folds=corpus.MAPS):
     """Seconds for one training epoch per fold, for 1 model and for the batched ensemble."""
     out = {}
     for name in progress.bar(folds, 'training epochs', unit='fold'):   # outside the timed steps
-        tr, va = train.fold_data('vdev', name, seed=0)
-        tr = train.with_mirror_images(tr) if mirror else tr
+        tr, va = folds.fold_data('vdev', name, seed=0)
+        tr = folds.with_mirror_images(tr) if mirror else tr
         row = {}
         for m in (1, members):
             t0 = time.time()
@@ -101,8 +101,8 @@ def step_by_step_rate(policy, examples):
 def bench_decode(models, n):
     """Throughput of greedy and beam, member-00 and the ensemble, and the loop ratio."""
     name = corpus.MAPS[0]
-    examples = evaluate.examples_of('single', name)[:n]
-    folder = evaluate.fold_folder(models, name)
+    examples = folds.examples_of('single', name)[:n]
+    folder = folds.fold_folder(models, name)
     ensemble, one = load_policy(folder), load_policy(folder, members=1)
     out = {f'{decode}_{label}_sentences_per_second': decode_rate(p, examples, decode)
            for decode in ('greedy', 'beam') for label, p in (('one_model', one), ('ensemble', ensemble))}
@@ -161,8 +161,8 @@ def bench_scaling(models, sizes=(100, 1000, 3237), members=(1, 5, 10, 20), n=300
     three maps, decoded by the first fold's models; ``over_reference_10000_steps`` is the unit of
     the issue's throughput targets (all 3,237 sentences: greedy within 8x, beam 10 within 16x).
     """
-    folder = evaluate.fold_folder(models, corpus.MAPS[0])
-    pool = [(e, s) for name in corpus.MAPS for e, s in evaluate.examples_of('single', name)]
+    folder = folds.fold_folder(models, corpus.MAPS[0])
+    pool = [(e, s) for name in corpus.MAPS for e, s in folds.examples_of('single', name)]
     out = {'by_sentences': [], 'by_members': []}
 
     def timed(row, key, run, *args):

@@ -21,7 +21,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 
 import torch
 
@@ -29,51 +28,10 @@ from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, spea
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
-from law_nav.model_files import ModelError, model_folder
+from law_nav.folds import HEADINGS, SEGMENTATIONS, STARTS, examples_of, fold_folder
+from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
-
-STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
-SEGMENTATIONS = ('gold', 'planner')   # a paragraph's sentences: the corpus's, or the planner's splitter
-HEADINGS = tuple(corpus.START_HEADINGS) + ('all',)
-def examples_of(task, name, start='paragraph', heading='convention', segmentation='gold', lang='en'):
-    """The single sentences or paragraphs of map ``name``, each with its list of token lists.
-
-    ``heading``: sentences and paragraphs that start with an unknown heading (-1) start at h + offset
-    (``corpus.START_HEADINGS``; 'convention' is the corpus's h - 90), h their first known heading.
-    Paragraphs (all 706): with ``start='paragraph'`` (strict) at the first pose of their own
-    Paragraph.xml path; with ``'sentence'`` where their first sentence starts, as in the authors'
-    data (NeuralWalker's ``cleanpath`` concatenates the sentences' paths). The two differ in 122.
-    ``segmentation='gold'`` follows the corpus's sentences (the 4 paragraphs without any run on their
-    own text, split by the planner's splitter); ``'planner'`` splits every paragraph's own text with
-    the planner's splitter, as a user sends it. The goal is always the end of the paragraph's path.
-    ``lang`` picks the corpus translation (same ids, maps and paths).
-    """
-    sentences = {e.id: e for e in corpus.load_single(lang=lang)}
-    if task == 'single':
-        return [(corpus.with_start_heading(e, heading), [e.tokens])
-                for e in sentences.values() if e.map == name]
-    if start not in STARTS:
-        raise ValueError(f'unknown paragraph start {start!r}; use one of {STARTS}')
-    out = []
-    for p in corpus.load_paragraphs(lang=lang):
-        if p.map != name:
-            continue
-        first = sentences[p.sentence_ids[0]] if p.sentence_ids and start == 'sentence' else p
-        begin = corpus.with_start_heading(first, heading).start
-        if segmentation == 'gold' and p.sentence_ids:
-            words = [sentences[i].tokens for i in p.sentence_ids]
-        else:
-            split = corpus.language(lang)
-            words = [split.tokenize(s) for s in split.split_sentences(p.text)] or [p.tokens]
-        out.append((replace(p, start=begin), words))
-    return out
-
-
-def fold_folder(models, name, files='member-*.pt'):
-    """The model folder that decodes map ``name`` (``models`` as ``checkpoint.model_folder`` finds it)."""
-    models = model_folder(models)
-    return models if not models.is_dir() or any(models.glob(files)) else models / name
 
 
 def language_of(policy, folder, lang=None):

@@ -8,7 +8,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from law_nav import ablations, alignment, corpus, draw, evaluate, metrics, score
+from law_nav import ablations, alignment, corpus, draw, folds, metrics, score
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
 from law_nav_sim.world import Pose, WorldError, load_world
@@ -54,7 +54,7 @@ def find_example(ident, start=None, lang='en', maps=MAPS):
     """
     task = 'single' if '-' in str(ident) else 'multi'
     for name in maps:
-        for e, sentences in evaluate.examples_of(task, name, start or evaluate.STARTS[0], lang=lang):
+        for e, sentences in folds.examples_of(task, name, start or folds.STARTS[0], lang=lang):
             if e.id == str(ident):
                 return e, sentences, task
     raise PictureError(f'no corpus example {ident!r}: use a sentence id of SingleSentence.xml ("12-3") '
@@ -67,9 +67,9 @@ def label(decode, beam):
 
 
 def decode_example(models, ident, decode='beam', beam=10, start=None, policy=None):
-    """Decode corpus example ``ident`` with the models for its map (``evaluate.fold_folder``)."""
+    """Decode corpus example ``ident`` with the models for its map (``folds.fold_folder``)."""
     e, _, _ = find_example(ident, start)      # the translations share ids, maps and paths
-    policy = policy or load_policy(evaluate.fold_folder(models, e.map))
+    policy = policy or load_policy(folds.fold_folder(models, e.map))
     e, sentences, task = find_example(ident, start, policy.lang, [e.map])
     world = corpus.world(e.map)
     segments = alignment.route(policy, world, e.start, sentences, decode, beam)
@@ -100,7 +100,7 @@ def decode_instruction(models, world_name, start, text, decode='beam', beam=10):
     world = load_world(world_name)
     pose = world.check_pose(Pose(*start))
     name = world_name if world_name in MAPS else ''
-    policy = load_policy(evaluate.fold_folder(models, name) if name else models)
+    policy = load_policy(folds.fold_folder(models, name) if name else models)
     lang = corpus.language(policy.lang)
     sentences = lang.split_sentences(text)
     if not any(lang.tokenize(s) for s in sentences):
@@ -226,8 +226,8 @@ def pick_examples(models, maps=MAPS, per_map=40, max_sentences=3, max_words=40, 
     """
     found = {}
     for name in maps:
-        policy = load_policy(evaluate.fold_folder(models, name))
-        candidates = [e for e, s in evaluate.examples_of('multi', name)
+        policy = load_policy(folds.fold_folder(models, name))
+        candidates = [e for e, s in folds.examples_of('multi', name)
                       if 2 <= len(s) <= max_sentences and len(e.tokens) <= max_words][:per_map]
         for e in candidates:
             d = decode_example(models, e.id, decode, beam, policy=policy)
@@ -259,7 +259,7 @@ def report_figures(models, out_dir, prefix='figures', per_map=40, progress=print
         for category, d in picked.items():
             add(route_picture(d), f'route-{category.replace(" ", "-")}.png', f'Figure 2 ({category}).',
                 f'Paragraph {d.ident}, decoded by the vDev ensemble that never saw its map (beam 10, '
-                f'started as `law-nav evaluate --start {evaluate.STARTS[0]}` starts it): the gold route of '
+                f'started as `law-nav evaluate --start {folds.STARTS[0]}` starts it): the gold route of '
                 'the corpus (left) and the predicted one (right), the goal ringed. '
                 f'{d.title.split(": ", 1)[1].capitalize()}.')
         shown = picked.get('success') or next(iter(picked.values()), None)

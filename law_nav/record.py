@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from law_nav import corpus, evaluate, progress, score
+from law_nav import corpus, folds, progress, score
 from law_nav.bag import BagError, BagWriter
 from law_nav.checkpoint import check_models, folder_lang
 from law_nav.model_files import ModelError
@@ -45,13 +45,13 @@ def test_set(task, maps, limit, lang='en'):
     """[(example, sentence texts)]: ``law-nav evaluate``'s examples, in its order (texts in ``lang``)."""
     single = {e.id: e for e in corpus.load_single(lang=lang)}
     return [(e, [e.text] if task == 'single' else [single[i].text for i in e.sentence_ids] or [e.text])
-            for name in maps for e, _ in evaluate.examples_of(task, name, lang=lang)[:limit]]
+            for name in maps for e, _ in folds.examples_of(task, name, lang=lang)[:limit]]
 
 
 def episode_message(example, texts, config, ident, index, total):
     """The ``/episode`` message of one example (msg_docs/episode.md)."""
     return {**config, 'id': example.id, 'map': example.map,
-            'model': str(evaluate.fold_folder(config['models'], example.map)),
+            'model': str(folds.fold_folder(config['models'], example.map)),
             'start': pose_dict(example.start), 'goal': pose_dict(example.goal), 'sentences': texts,
             'sentence_ids': example.sentence_ids or [example.id], 'instruction_id': ident,
             'index': index, 'total': total}
@@ -147,7 +147,7 @@ class Session:
         if self.map != name:
             if self.planner is not None:
                 self.planner.stop()
-            folder = evaluate.fold_folder(self.models, name)
+            folder = folds.fold_folder(self.models, name)
             self.planner = Child('planner', PLANNER,
                                  [f'model:={folder}', *self.planner_params])
             self.map = name
@@ -234,12 +234,12 @@ def record(args):
     The model folders are checked first (ModelError), before anything is started or written.
     """
     for name in args.map or corpus.MAPS:
-        check_models(evaluate.fold_folder(args.models, name))
+        check_models(folds.fold_folder(args.models, name))
     writer = BagWriter(args.bag, args.storage)
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
               'beam': args.beam if args.decode == 'beam' else 1,
-              'paragraph_start': evaluate.STARTS[0] if args.task == 'multi' else None,   # as examples_of
-              'lang': folder_lang(evaluate.fold_folder(args.models, (args.map or corpus.MAPS)[0]))}
+              'paragraph_start': folds.STARTS[0] if args.task == 'multi' else None,   # as examples_of
+              'lang': folder_lang(folds.fold_folder(args.models, (args.map or corpus.MAPS)[0]))}
     if writer.info and not args.resume:
         raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
     earlier = resumable(args.bag, config) if writer.info else set()

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from law_nav import ablations, evaluate, pictures
+from law_nav import ablations, evaluate, folds, pictures
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
@@ -33,7 +33,7 @@ PROTOCOLS = ('vdev', 'vtest')
 README_START, README_END = '<!-- law-nav report: table 1 -->', '<!-- /law-nav report -->'
 TASKS = ('single', 'multi')
 SETTINGS = [('greedy', 1), ('beam', 1), ('greedy', None), ('beam', None)]   # (decode, members)
-MAIN_START = evaluate.STARTS[0]   # multi's headline start: the paragraph's own first pose (strict)
+MAIN_START = folds.STARTS[0]   # multi's headline start: the paragraph's own first pose (strict)
 OTHER_START = 'sentence'          # multi is also measured from its first sentence's start
 MANDARIN = 'zh'             # <models>/<protocol>-zh holds the Mandarin folds
 MANDARIN_SETTINGS = [('single', 'greedy', MAIN_START), ('single', 'beam', MAIN_START),
@@ -401,7 +401,7 @@ def robustness_section(results):
               ('multi', 'beam', 'all', 'gold'))
     greedy, beam, multi = (runs.get(k) for k in wanted)
     groups = ('unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
-    for h in evaluate.HEADINGS[:-1]:
+    for h in folds.HEADINGS[:-1]:
         g, b, m = (r['headings'][h] if r else None for r in (greedy, beam, multi))
         split = [cell(b[k] if b else None, n=True) for k in groups]
         out.append(f'| {h} | {cell(g)} | {cell(b)} | ' + ' | '.join(split) + f' | {cell(m)} |')

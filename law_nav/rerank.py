@@ -9,7 +9,7 @@ validation sentences or paragraphs of the follower's own fold (``validation``), 
 """
 from typing import NamedTuple
 
-from law_nav import beam_search, corpus, metrics, speaker, train
+from law_nav import beam_search, corpus, folds, metrics, speaker
 from law_nav.model_files import ModelError
 from law_nav.pose_table import worlds_table
 
@@ -85,7 +85,7 @@ def validation(meta, task='single'):
     lang = meta.get('lang', 'en')
     if task == 'single':
         return [(e, [e.tokens]) for e in speaker.fold_sets(*fold, lang)[1]]
-    held = {train.paragraph_of(e) for e in train.fold_data(*fold, lang=lang)[1]}
+    held = {folds.paragraph_of(e) for e in folds.fold_data(*fold, lang=lang)[1]}
     sentences = corpus.by_id('single', lang)
     return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
             if p.id in held and p.sentence_ids]

@@ -5,7 +5,7 @@ the speaker says how well each route explains the instruction (``law_nav.rerank`
 is the world state y_t at the t-th pose (``law_nav.features``, 78 numbers) and the action a_t taken
 there (one-hot over ``model.ACTIONS``, the last one ``stop``). As ``law_nav.model``, every weight
 has a leading member dimension M; tensors are (M, B, ...). Trained teacher-forced on the follower's
-folds (``train.fold_data``), NLL over the words and an end token, each member keeping its epoch of
+folds (``folds.fold_data``), NLL over the words and an end token, each member keeping its epoch of
 best validation NLL. Files ``speaker-NN.pt`` are read with ``weights_only=True``.
 """
 import json
@@ -17,8 +17,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from law_nav import checkpoint, train
-from law_nav.batch import Data, Table
+from law_nav import checkpoint, folds
+from law_nav.batch import Data, Table, member_seed
 from law_nav.features import NUM_FEATURES
 from law_nav.model import Linear, LSTMCell, Members
 from law_nav.policy import Vocabulary
@@ -45,13 +45,13 @@ class SpeakerConfig:
 
 
 def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False):
-    """The follower's fold (``train.fold_data``): (train, validation minus copies of train sentences).
+    """The follower's fold (``folds.fold_data``): (train, validation minus copies of train sentences).
 
     ``limit`` keeps the first N of each part; ``mirror`` adds the training sentences' mirror images.
     """
-    train_set, valid_set = (part[:limit] for part in train.fold_data(protocol, held_out, seed, lang=lang))
-    valid_set = train.without_copies_of(valid_set, train_set)
-    return (train.with_mirror_images(train_set) if mirror else train_set), valid_set
+    train_set, valid_set = (part[:limit] for part in folds.fold_data(protocol, held_out, seed, lang=lang))
+    valid_set = folds.without_copies_of(valid_set, train_set)
+    return (folds.with_mirror_images(train_set) if mirror else train_set), valid_set
 
 
 def vocabulary(examples, min_count=2):
@@ -158,7 +158,7 @@ def fit(train_set, valid_set, config, members=2, epochs=30, batch=16, lr=1e-3, s
     config = SpeakerConfig(**{**config, 'vocab_size': len(vocab)})
     table = Table()
     data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
-    gens = [torch.Generator().manual_seed(train.member_seed(seed, m)) for m in range(members)]
+    gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in range(members)]
     torch.manual_seed(seed)
     model = Speaker(config, members).train()
     opt = torch.optim.Adam(model.parameters(), lr=lr)
@@ -279,5 +279,5 @@ def write_fold(out, model, vocab, meta, fold):
     out = Path(out)
     for m in range(model.members):
         save(out / f'speaker-{m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
-    (out / train.FOLD_FILE).write_text(json.dumps({**fold, 'members': meta}, indent=1) + '\n')
+    (out / folds.FOLD_FILE).write_text(json.dumps({**fold, 'members': meta}, indent=1) + '\n')
 

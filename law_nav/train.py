@@ -1,10 +1,6 @@
 """``law-nav train``: fit an M-member ensemble as one batched model (NLL, Adam, dropout, early stopping).
 
-Protocols (folds by map, Mei et al. 2016, "Training Details"):
-  vdev     hold out one map; the two training maps are split 90/10 into train/validation BY
-           PARAGRAPH (seeded), so repeated sentences of one paragraph never straddle the split.
-  vtest    hold out one map; train on all of both other maps; pick the stopping epoch on the test map.
-  default  train on all three maps with a 90/10 paragraph split (the planner's default models).
+Folds and their protocols (vdev, vtest, default) are ``law_nav.folds``.
 Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
 validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged
 (train.jsonl); fold.json records the options and each member's chosen epoch.
@@ -14,7 +10,6 @@ The option defaults are the configuration of the shipped vDev models (docs/EXPER
 """
 import argparse
 import json
-import random
 import time
 from pathlib import Path
 
@@ -23,66 +18,20 @@ import torch.nn.functional as F
 
 from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
-from law_nav.batch import Data, Table
+from law_nav.batch import Data, Table, member_seed
 from law_nav.checkpoint import load_member, save_member
 from law_nav.corpus import MAPS
+from law_nav.folds import (
+    FOLD_FILE,
+    PROTOCOLS,
+    fold_data,
+    with_mirror_images,
+    with_start_headings,
+    without_copies_of,
+)
 from law_nav.model import LAW, Config
 from law_nav.options import HelpFormatter
 from law_nav.policy import Vocabulary
-
-PROTOCOLS = ('vdev', 'vtest', 'default')
-FOLD_FILE = 'fold.json'   # what a fold was trained from, beside its log: kept when the models are not
-
-
-def paragraph_of(example):
-    """The paragraph (instruction file) a sentence id belongs to: '12-3' -> '12'."""
-    return example.id.split('-')[0]
-
-
-def split_by_paragraph(examples, seed, fraction=0.1):
-    """Split into (train, validation) so that every paragraph falls wholly on one side."""
-    paragraphs = sorted({paragraph_of(e) for e in examples}, key=int)
-    random.Random(seed).shuffle(paragraphs)
-    held = set(paragraphs[:round(fraction * len(paragraphs))])
-    return ([e for e in examples if paragraph_of(e) not in held],
-            [e for e in examples if paragraph_of(e) in held])
-
-
-def fold_data(protocol, held_out, seed, policy='right', lang='en'):
-    """Return (train, validation) single-sentence examples with legal gold actions.
-
-    The split depends on the ids only, so an English and a Mandarin fold hold the same sentences.
-    """
-    usable = [e for e in corpus.load_single(policy, lang) if e.actions is not None]
-    if protocol == 'default':
-        return split_by_paragraph(usable, seed)
-    train = [e for e in usable if e.map != held_out]
-    if protocol == 'vtest':
-        return train, [e for e in usable if e.map == held_out]
-    return split_by_paragraph(train, seed)
-
-
-def with_start_headings(examples, names=tuple(corpus.START_HEADINGS)):
-    """The examples, and each unknown-start one also from the other start headings ``names``.
-
-    The corpus convention starts them at h - 90 (first action ``right``); the copies start at h,
-    h + 90 and h + 180 with the turns that face h, so "face the X" is learnt from the views.
-    """
-    out = []
-    for e in examples:
-        out += [corpus.with_start_heading(e, n) for n in names] if corpus.unknown_start(e) else [e]
-    return out
-
-
-def without_copies_of(valid, train):
-    """The validation examples whose (map, tokens, path) does not occur in ``train``."""
-    seen = {(e.map, tuple(e.tokens), tuple(e.path)) for e in train}
-    return [e for e in valid if (e.map, tuple(e.tokens), tuple(e.path)) not in seen]
-
-
-def with_mirror_images(examples):
-    """The examples followed by their mirror images (``corpus.mirror``) whose paths are legal."""
-    return list(examples) + [m for m in map(corpus.mirror, examples) if m.actions is not None]
 
 
 def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', noise=None):
@@ -107,11 +56,6 @@ def accuracy_per_member(model, table, data, members):
     rows = greedy.greedy_rows(model, table, data)
     model.train()
     return (rows == data.goal).float().mean(1)
-
-
-def member_seed(seed, m):
-    """The seed of member m's own random numbers (initial weights, shuffles, dropout)."""
-    return seed * 100_003 + m
 
 
 def initial_member(config, seed):

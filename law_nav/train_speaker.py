@@ -15,8 +15,8 @@ import torch
 
 from law_nav import corpus, speaker
 from law_nav.corpus import MAPS
+from law_nav.folds import PROTOCOLS
 from law_nav.options import HelpFormatter
-from law_nav.train import PROTOCOLS
 
 
 def main(argv=None, prog='law-nav train-speaker'):

@@ -11,7 +11,7 @@ import torch
 from conftest import needs_corpus
 from helpers.models import HELD_OUT, held_out_model
 
-from law_nav import beam_search, corpus, evaluate, greedy
+from law_nav import beam_search, corpus, folds, greedy
 from law_nav.checkpoint import load_policy
 from law_nav.model import LAW, Config
 from law_nav.policy import Policy
@@ -21,7 +21,7 @@ SENTENCES, PARAGRAPHS = 300, 60    # greedy; beam decodes a third as many
 
 def examples(task, n):
     world = corpus.world(HELD_OUT)
-    return [(world, e.start, sentences) for e, sentences in evaluate.examples_of(task, HELD_OUT)[:n]]
+    return [(world, e.start, sentences) for e, sentences in folds.examples_of(task, HELD_OUT)[:n]]
 
 
 @pytest.fixture(scope='module')

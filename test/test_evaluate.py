@@ -3,7 +3,7 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import checkpoint, corpus, evaluate, metrics, report, train
+from law_nav import checkpoint, corpus, evaluate, folds, metrics, report, train
 from law_nav_sim.world import Pose
 
 
@@ -31,24 +31,24 @@ def test_scores_on_hand_made_cases():
 
 @needs_corpus
 def test_split_by_paragraph_does_not_leak():
-    tr, va = train.fold_data('vdev', 'grid', seed=0)
+    tr, va = folds.fold_data('vdev', 'grid', seed=0)
     assert {e.map for e in tr + va} == {'jelly', 'l'}
-    assert not {train.paragraph_of(e) for e in tr} & {train.paragraph_of(e) for e in va}
+    assert not {folds.paragraph_of(e) for e in tr} & {folds.paragraph_of(e) for e in va}
     assert 0.07 < len(va) / (len(tr) + len(va)) < 0.13
-    assert train.fold_data('vdev', 'grid', seed=0) == (tr, va)
-    clean = train.without_copies_of(va, tr)
+    assert folds.fold_data('vdev', 'grid', seed=0) == (tr, va)
+    clean = folds.without_copies_of(va, tr)
     def key(e):
         return e.map, tuple(e.tokens), tuple(e.path)
     assert 0 < len(clean) < len(va) and not {key(e) for e in clean} & {key(e) for e in tr}
-    tr2, va2 = train.fold_data('vtest', 'grid', seed=0)
+    tr2, va2 = folds.fold_data('vtest', 'grid', seed=0)
     assert {e.map for e in va2} == {'grid'} and len(tr2) == len(tr) + len(va)
 
 
 @needs_corpus
 def test_multi_examples_are_all_paragraphs():
     first = {e.id: e.start for e in corpus.load_single()}
-    by_path, by_sentence = ([p for name in ('grid', 'jelly', 'l') for p, _ in evaluate.examples_of(
-        'multi', name, start)] for start in evaluate.STARTS)
+    by_path, by_sentence = ([p for name in ('grid', 'jelly', 'l') for p, _ in folds.examples_of(
+        'multi', name, start)] for start in folds.STARTS)
     assert len(by_sentence) == len(by_path) == 706
     assert sum(not p.sentence_ids for p in by_path) == 4
     assert all(p.start == (first[p.sentence_ids[0]] if p.sentence_ids else p.path[0]) for p in by_sentence)
@@ -56,33 +56,33 @@ def test_multi_examples_are_all_paragraphs():
     assert [p.goal for p in by_sentence] == [p.goal for p in by_path]
     moved = [(a, b) for a, b in zip(by_sentence, by_path) if a.start != b.start]
     assert len(moved) == 122 and sum(a.start[:2] != b.start[:2] for a, b in moved) == 12
-    p, sentences = evaluate.examples_of('multi', 'grid')[0]
+    p, sentences = folds.examples_of('multi', 'grid')[0]
     assert len(sentences) == len(p.sentence_ids)
-    empty = [(p, s) for name in ('grid', 'jelly', 'l') for p, s in evaluate.examples_of('multi', name)
+    empty = [(p, s) for name in ('grid', 'jelly', 'l') for p, s in folds.examples_of('multi', name)
              if not p.sentence_ids]
     assert all(s == [corpus.tokenize(t) for t in corpus.split_sentences(p.text)] for p, s in empty)
-    planner = evaluate.examples_of('multi', 'grid', segmentation='planner')
+    planner = folds.examples_of('multi', 'grid', segmentation='planner')
     assert all(s == [corpus.tokenize(t) for t in corpus.split_sentences(p.text)] for p, s in planner)
 
 
 @needs_corpus
 def test_start_headings_turn_the_start_and_keep_the_goal():
-    convention = evaluate.examples_of('single', 'l')
+    convention = folds.examples_of('single', 'l')
     unknown = [e for e, _ in convention if corpus.unknown_start(e)]
     assert len(unknown) == sum(1 for e in corpus.load_single() if e.map == 'l' and e.raw_path[0][2] == -1)
     for heading, offset, first in (('h', 0, []), ('h+90', 90, ['left']), ('h+180', 180, ['left', 'left'])):
-        turned = {e.id: e for e, _ in evaluate.examples_of('single', 'l', heading=heading)}
+        turned = {e.id: e for e, _ in folds.examples_of('single', 'l', heading=heading)}
         for e in unknown:
             t = turned[e.id]
             assert t.start.heading == (e.start.heading + 90 + offset) % 360   # e starts at h - 90
             assert t.goal == e.goal and corpus.replay(t) == ''
             assert t.actions == first + e.actions[1:]                          # e's first action: right
     known = [e for e, _ in convention if not corpus.unknown_start(e)]
-    same = {e.id: e for e, _ in evaluate.examples_of('single', 'l', heading='h+180')}
+    same = {e.id: e for e, _ in folds.examples_of('single', 'l', heading='h+180')}
     assert all(same[e.id] == e for e in known)
-    paragraphs = evaluate.examples_of('multi', 'l', heading='h')
+    paragraphs = folds.examples_of('multi', 'l', heading='h')
     assert all(p.start.heading == (q.start.heading + 90) % 360     # a one-pose path has no turn
-               for (p, _), (q, _) in zip(paragraphs, evaluate.examples_of('multi', 'l')) if len(q.path) > 1)
+               for (p, _), (q, _) in zip(paragraphs, folds.examples_of('multi', 'l')) if len(q.path) > 1)
 
 
 @needs_corpus
@@ -113,7 +113,7 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
         assert out['start'] == ('paragraph' if task == 'multi' else None)
         assert out['stderr'] == (out['accuracy'] * (1 - out['accuracy']) / 6) ** 0.5
         # the accuracy, recounted from the predictions against the corpus goals (start, then replay)
-        gold = {e.id: e for name in ('grid', 'jelly', 'l') for e, _ in evaluate.examples_of(task, name)}
+        gold = {e.id: e for name in ('grid', 'jelly', 'l') for e, _ in folds.examples_of(task, name)}
         hits = 0
         for r in rows:
             e = gold[r['id']]
@@ -190,7 +190,7 @@ def test_mandarin_training_stores_its_language_and_evaluation_reads_mandarin(tmp
     assert '左' in words and all(len(w) == 1 or w.isascii() for w in words)
     assert checkpoint.load_policy(out).lang == 'zh'
     zh, en = ({e.id: e for e in corpus.load_single(lang=lang)} for lang in ('zh', 'en'))
-    assert [e.tokens for e, _ in evaluate.examples_of('single', 'l', lang='zh')] == \
+    assert [e.tokens for e, _ in folds.examples_of('single', 'l', lang='zh')] == \
         [zh[e.id].tokens for e in en.values() if e.map == 'l']
     for argv in ([], ['--lang', 'zh']):
         assert evaluate.main(['--models', str(out), '--map', 'l', '--limit', '3', '--json', *argv]) == 0
@@ -202,7 +202,7 @@ def test_mandarin_training_stores_its_language_and_evaluation_reads_mandarin(tmp
 @needs_corpus
 def test_the_landmark_split_of_mandarin_examples_is_the_english_one():
     for task in ('single', 'multi'):
-        en, zh = ({e.id: (e, s) for e, s in evaluate.examples_of(task, 'l', lang=lang)}
+        en, zh = ({e.id: (e, s) for e, s in folds.examples_of(task, 'l', lang=lang)}
                   for lang in ('en', 'zh'))
         split = [metrics.result(task, i, 'l', e.goal, e.goal, e, s[0], lang)['landmark']
                  for lang, found in (('en', en), ('zh', zh)) for i, (e, s) in found.items()]

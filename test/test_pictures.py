@@ -8,7 +8,7 @@ from PIL import Image
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from law_nav import alignment, bag, beam_search, cli, corpus, draw, evaluate, pictures
+from law_nav import alignment, bag, beam_search, cli, corpus, draw, folds, pictures
 from law_nav.checkpoint import load_policy
 from law_nav_sim.observation import observe
 from law_nav_sim.world import ACTIONS, Pose, load_world
@@ -60,7 +60,7 @@ def test_bad_requests_say_what_is_wrong(tmp_path, capsys):
 
 @needs_corpus
 def test_a_corpus_paragraph_gold_and_predicted_and_its_heat_maps(tmp_path):
-    e, sentences = next((e, s) for e, s in evaluate.examples_of('multi', 'l') if len(s) == 3)
+    e, sentences = next((e, s) for e, s in folds.examples_of('multi', 'l') if len(s) == 3)
     assert cli.main(['draw', '--example', e.id, '--models', VDEV, '--out', str(tmp_path / 'p.png')]) == 0
     world = load_world('l')
     png(tmp_path / 'p.png', draw.route_figsize(world, 2, e.text))
@@ -85,7 +85,7 @@ def write_bag(path, episodes):
 
 @needs_corpus
 def test_every_episode_of_a_bag(tmp_path, capsys):
-    e, _ = evaluate.examples_of('single', 'l')[0]
+    e, _ = folds.examples_of('single', 'l')[0]
     start, goal = ({'x': p.x, 'y': p.y, 'heading': p.heading} for p in (e.start, e.goal))
     episodes = []
     for i, final in enumerate((goal, start)):
@@ -111,7 +111,7 @@ def test_every_episode_of_a_bag(tmp_path, capsys):
 def test_beam_route_is_cut_where_the_search_ended_each_sentence():
     policy = load_policy(REPO / 'models' / 'vdev' / 'l')
     world = load_world('l')
-    for e, sentences in evaluate.examples_of('multi', 'l')[:2]:
+    for e, sentences in folds.examples_of('multi', 'l')[:2]:
         segments = alignment.route(policy, world, e.start, sentences, 'beam', 4)
         beams = [[beam_search.Hypothesis(0.0, [], [e.start])]]
         for tokens in sentences:

@@ -9,7 +9,7 @@ import pytest
 import torch
 from conftest import needs_corpus
 
-from law_nav import beam_search, cli, corpus, evaluate, rerank, speaker, train
+from law_nav import beam_search, cli, corpus, evaluate, folds, rerank, speaker
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy, save_member
 from law_nav.model_files import ModelError
@@ -31,7 +31,7 @@ def trained(tmp_path_factory):
 
 def sentences(n=12):
     """Single-sentence examples (world, start, [tokens]) of map l, and their corpus examples."""
-    found = [e for e, _ in evaluate.examples_of('single', 'l')[:n]]
+    found = [e for e, _ in folds.examples_of('single', 'l')[:n]]
     return [(corpus.world('l'), e.start, [e.tokens]) for e in found], found
 
 
@@ -166,7 +166,7 @@ def test_a_speaker_of_another_fold_or_task_is_refused(trained, tmp_path, capsys)
 
 def paragraphs(n=8):
     """Multi-sentence examples (world, start, sentences) of map l, and their paragraphs."""
-    found = evaluate.examples_of('multi', 'l')[:n]
+    found = folds.examples_of('multi', 'l')[:n]
     return [(corpus.world('l'), p.start, words) for p, words in found], [p for p, _ in found]
 
 
@@ -214,7 +214,7 @@ def test_multi_reranking_scores_each_sentence_on_its_part_and_weight_zero_is_the
 def test_multi_validation_is_the_folds_validation_paragraphs(trained):
     meta = load_policy(trained[0]).meta
     valid = rerank.validation(meta, 'multi')
-    held = {e.id.split('-')[0] for e in train.fold_data('vdev', 'l', 0)[1]}
+    held = {e.id.split('-')[0] for e in folds.fold_data('vdev', 'l', 0)[1]}
     assert valid and {p.id for p, _ in valid} <= held and {p.map for p, _ in valid} <= {'grid', 'jelly'}
     for p, words in valid:
         assert words == [corpus.by_id('single')[i].tokens for i in p.sentence_ids]

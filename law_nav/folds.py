@@ -1,0 +1,115 @@
+"""Folds of the corpus (Mei et al. 2016, "Training Details"): train, validation and test sets.
+
+Which model folder decodes a map (``fold_folder``), the test examples of a map (``examples_of``),
+and the training set's augmentation.
+
+Protocols, by map:
+  vdev     hold out one map; the two training maps are split 90/10 into train/validation BY
+           PARAGRAPH (seeded), so repeated sentences of one paragraph never straddle the split.
+  vtest    hold out one map; train on all of both other maps; pick the stopping epoch on the test map.
+  default  train on all three maps with a 90/10 paragraph split (the planner's default models).
+``with_mirror_images`` adds the mirror image of every training sentence (``corpus.mirror``);
+``with_start_headings`` adds its other start-heading readings.
+"""
+import random
+from dataclasses import replace
+
+from law_nav import corpus
+from law_nav.model_files import model_folder
+
+PROTOCOLS = ('vdev', 'vtest', 'default')
+STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
+SEGMENTATIONS = ('gold', 'planner')   # a paragraph's sentences: the corpus's, or the planner's splitter
+HEADINGS = tuple(corpus.START_HEADINGS) + ('all',)
+FOLD_FILE = 'fold.json'   # what a fold was trained from, beside its log: kept when the models are not
+
+
+def paragraph_of(example):
+    """The paragraph (instruction file) a sentence id belongs to: '12-3' -> '12'."""
+    return example.id.split('-')[0]
+
+
+def split_by_paragraph(examples, seed, fraction=0.1):
+    """Split into (train, validation) so that every paragraph falls wholly on one side."""
+    paragraphs = sorted({paragraph_of(e) for e in examples}, key=int)
+    random.Random(seed).shuffle(paragraphs)
+    held = set(paragraphs[:round(fraction * len(paragraphs))])
+    return ([e for e in examples if paragraph_of(e) not in held],
+            [e for e in examples if paragraph_of(e) in held])
+
+
+def fold_data(protocol, held_out, seed, policy='right', lang='en'):
+    """Return (train, validation) single-sentence examples with legal gold actions.
+
+    The split depends on the ids only, so an English and a Mandarin fold hold the same sentences.
+    """
+    usable = [e for e in corpus.load_single(policy, lang) if e.actions is not None]
+    if protocol == 'default':
+        return split_by_paragraph(usable, seed)
+    train = [e for e in usable if e.map != held_out]
+    if protocol == 'vtest':
+        return train, [e for e in usable if e.map == held_out]
+    return split_by_paragraph(train, seed)
+
+
+def with_start_headings(examples, names=tuple(corpus.START_HEADINGS)):
+    """The examples, and each unknown-start one also from the other start headings ``names``.
+
+    The corpus convention starts them at h - 90 (first action ``right``); the copies start at h,
+    h + 90 and h + 180 with the turns that face h, so "face the X" is learnt from the views.
+    """
+    out = []
+    for e in examples:
+        out += [corpus.with_start_heading(e, n) for n in names] if corpus.unknown_start(e) else [e]
+    return out
+
+
+def without_copies_of(valid, train):
+    """The validation examples whose (map, tokens, path) does not occur in ``train``."""
+    seen = {(e.map, tuple(e.tokens), tuple(e.path)) for e in train}
+    return [e for e in valid if (e.map, tuple(e.tokens), tuple(e.path)) not in seen]
+
+
+def with_mirror_images(examples):
+    """The examples followed by their mirror images (``corpus.mirror``) whose paths are legal."""
+    return list(examples) + [m for m in map(corpus.mirror, examples) if m.actions is not None]
+
+
+def examples_of(task, name, start='paragraph', heading='convention', segmentation='gold', lang='en'):
+    """The single sentences or paragraphs of map ``name``, each with its list of token lists.
+
+    ``heading``: sentences and paragraphs that start with an unknown heading (-1) start at h + offset
+    (``corpus.START_HEADINGS``; 'convention' is the corpus's h - 90), h their first known heading.
+    Paragraphs (all 706): with ``start='paragraph'`` (strict) at the first pose of their own
+    Paragraph.xml path; with ``'sentence'`` where their first sentence starts, as in the authors'
+    data (NeuralWalker's ``cleanpath`` concatenates the sentences' paths). The two differ in 122.
+    ``segmentation='gold'`` follows the corpus's sentences (the 4 paragraphs without any run on their
+    own text, split by the planner's splitter); ``'planner'`` splits every paragraph's own text with
+    the planner's splitter, as a user sends it. The goal is always the end of the paragraph's path.
+    ``lang`` picks the corpus translation (same ids, maps and paths).
+    """
+    sentences = {e.id: e for e in corpus.load_single(lang=lang)}
+    if task == 'single':
+        return [(corpus.with_start_heading(e, heading), [e.tokens])
+                for e in sentences.values() if e.map == name]
+    if start not in STARTS:
+        raise ValueError(f'unknown paragraph start {start!r}; use one of {STARTS}')
+    out = []
+    for p in corpus.load_paragraphs(lang=lang):
+        if p.map != name:
+            continue
+        first = sentences[p.sentence_ids[0]] if p.sentence_ids and start == 'sentence' else p
+        begin = corpus.with_start_heading(first, heading).start
+        if segmentation == 'gold' and p.sentence_ids:
+            words = [sentences[i].tokens for i in p.sentence_ids]
+        else:
+            split = corpus.language(lang)
+            words = [split.tokenize(s) for s in split.split_sentences(p.text)] or [p.tokens]
+        out.append((replace(p, start=begin), words))
+    return out
+
+
+def fold_folder(models, name, files='member-*.pt'):
+    """The model folder that decodes map ``name`` (``models`` as ``checkpoint.model_folder`` finds it)."""
+    models = model_folder(models)
+    return models if not models.is_dir() or any(models.glob(files)) else models / name
