@@ -6,18 +6,15 @@ each decision (``Policy.trace``). The weights are recomputed along the route aft
 decoding itself runs at full speed: the decoder restarts at every sentence and is deterministic, so
 the trace sees exactly what the decoder saw at each step of the route it chose.
 
-Beam search keeps no sentence boundaries in its hypotheses; ``route`` finds the seed each sentence's
-hypothesis grew from by its score (seed score + the sentence's log-probabilities along the route),
-so the boundaries are the ones the search actually took, not merely a reading with the same moves.
+Beam search hypotheses record where each sentence ended (``beam_search.Hypothesis.ends``), so the
+boundaries are the ones the search actually took, not merely a reading with the same moves.
 """
-import math
 from dataclasses import dataclass
 
 from law_nav import beam_search, greedy
 from law_nav.corpus import language
 from law_nav.policy import MAX_STEPS
 from law_nav_sim.observation import observe
-from law_nav_sim.world import ACTIONS
 
 DECODERS = ('greedy', 'beam')
 
@@ -71,28 +68,15 @@ def route(policy, world, start, sentences, decode='beam', beam=10, max_steps=MAX
 
 
 def _beam_route(policy, world, start, sentences, beam, max_steps):
-    """The best beam hypothesis, cut where the search ended each sentence (see the module doc)."""
-    beams = [[beam_search.Hypothesis(0.0, [], [start])]]
-    for tokens in sentences:
-        beams.append(beam_search.search_sentence(policy, world, beams[-1], tokens, beam, max_steps))
-    h, segments = beams[-1][0], []
-    for tokens, seeds in zip(reversed(sentences), reversed(beams[:-1])):
-        best = None
-        for seed in seeds:
-            n = len(seed.actions)
-            if h.actions[:n] != seed.actions or h.poses[:n + 1] != seed.poses:
-                continue
-            segment = Segment(tokens, h.actions[n:], h.poses[n:], len(h.actions) - n < max_steps)
-            probs, segment.attention = policy.trace(
-                tokens, [observe(world, p) for p in segment.poses[:len(segment.decisions)]])
-            logp = sum(math.log(max(float(probs[t, ACTIONS.index(a)]), 1e-30))
-                       for t, a in enumerate(segment.decisions))
-            miss = abs(seed.score + logp - h.score)
-            if best is None or miss < best[0]:
-                best = (miss, seed, segment)
-        segments.append(best[2])
-        h = best[1]
-    return segments[::-1]
+    """The best beam hypothesis, cut where the search ended each sentence (``beam_search.plan``)."""
+    out = []
+    for tokens, (moves, poses) in zip(sentences, beam_search.plan(policy, world, start, sentences, beam,
+                                                                   [max_steps] * len(sentences))):
+        segment = Segment(tokens, moves, poses, len(moves) < max_steps)
+        views = [observe(world, p) for p in poses[:len(segment.decisions)]]
+        _, segment.attention = policy.trace(tokens, views)
+        out.append(segment)
+    return out
 
 
 def poses_of(segments):

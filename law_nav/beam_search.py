@@ -161,3 +161,15 @@ def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, don
 def follow(policy, world, pose, sentences, beam=10, max_steps=MAX_STEPS):
     """Follow sentences one after another from ``pose``; return the best (actions, poses)."""
     return decode(policy, [(world, pose, sentences)], beam, max_steps)[0]
+
+
+def plan(policy, world, pose, sentences, beam, max_steps):
+    """Beam-search ``sentences`` from ``pose`` exactly as ``follow`` does: the best one's ``segments``.
+
+    ``max_steps`` is a list: one cap per sentence.
+    """
+    beams = [Hypothesis(0.0, [], [pose])]
+    for tokens, cap in zip(sentences, max_steps):
+        seeds = [h._replace(starts=h.starts + (len(h.actions),)) for h in beams]
+        beams = search_sentence(policy, world, seeds, tokens, beam, cap)
+    return beams[0].segments()

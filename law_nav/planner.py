@@ -207,33 +207,6 @@ def outcome(job, status, reason, run=None, max_chars=None):
             'sentences': len(run.sentences), 'replans': run.replans}
 
 
-def plan(policy, world, pose, sentences, beam, max_steps):
-    """Beam-search ``sentences`` from ``pose`` exactly as ``beam_search.follow`` does.
-
-    Return the best hypothesis cut into one (actions, poses) segment per sentence, each segment's
-    poses starting with the pose it begins at. ``max_steps`` is a list: one cap per sentence.
-    """
-    beams = [(beam_search.Hypothesis(0.0, [], [pose]), ())]
-    for tokens, cap in zip(sentences, max_steps):
-        seeds = [h for h, _ in beams]
-        found = beam_search.search_sentence(policy, world, seeds, tokens, beam, cap)
-        beams = [(h, ends + (len(h.actions),)) for h in found for ends in [parent_ends(h, beams)]]
-    best, ends = beams[0]
-    starts = (0,) + ends[:-1]
-    return [(best.actions[a:b], best.poses[a:b + 1]) for a, b in zip(starts, ends)]
-
-
-def parent_ends(hypothesis, seeds):
-    """The sentence ends of the seed ``hypothesis`` grew from: the longest seed that is its prefix.
-
-    Hypotheses carry no sentence boundaries; two seeds can only both be prefixes when one path
-    runs on where the other stopped, and then both readings take the same actions.
-    """
-    matches = [(len(h.actions), ends) for h, ends in seeds
-               if hypothesis.actions[:len(h.actions)] == h.actions]
-    return max(matches)[1]
-
-
 class Planner:
     """Instructions in, actions out, in lock-step with the sim's observations.
 
@@ -453,7 +426,7 @@ class Planner:
         first = 0
         while first < len(run.sentences):
             pose = world.check_pose(pose_of(observation))   # WorldError if the copy lacks it
-            segments = plan(self.policy, world, pose, run.sentences[first:], s.beam_width,
+            segments = beam_search.plan(self.policy, world, pose, run.sentences[first:], s.beam_width,
                             caps[first:])
             first, observation = self._execute(run, segments, first, caps, observation)
         return self._finish(run, [i for i, left in enumerate(caps) if left == 0])

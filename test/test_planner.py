@@ -9,7 +9,7 @@ from helpers.models import HELD_OUT, held_out_model, held_out_sample, walker
 from law_nav import beam_search, corpus, greedy
 from law_nav.checkpoint import load_policy
 from law_nav.model_files import training_maps
-from law_nav.planner import Planner, Settings, parse_instruction, plan
+from law_nav.planner import Planner, Settings, parse_instruction
 from law_nav.policy import MAX_STEPS
 from law_nav_sim.episode import Episodes
 from law_nav_sim.world import DEMO_WORLD, Pose
@@ -40,7 +40,7 @@ def test_beam_plan_is_beam_search_follow_cut_into_sentences():
     world = corpus.world(HELD_OUT)
     for e in held_out_sample(corpus.load_paragraphs(), 6):
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        segments = plan(policy, world, e.start, sentences, 4, [MAX_STEPS] * len(sentences))
+        segments = beam_search.plan(policy, world, e.start, sentences, 4, [MAX_STEPS] * len(sentences))
         actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
         assert len(segments) == len(sentences)
         assert [a for seg, _ in segments for a in seg] == actions
