@@ -3,20 +3,19 @@
 ``Planner`` runs instructions one after another on a worker thread, in lock-step with the sim: it
 decides an action from the current observation, hands it to ``send_action``, and decides the next
 one only from the observation that answers it (the first with a higher ``seq``). Every instruction
-ends in exactly one outcome dict handed to ``send_outcome`` (schema: ``msg_docs/outcome.md``).
-``law_nav.planner_node`` is a thin ROS adapter around it; any other transport can drive it too.
+ends in exactly one outcome dict handed to ``send_outcome`` (``law_nav.wire``, ``msg_docs/outcome.md``).
+``law_nav.ros.planner_node`` is a thin ROS adapter around it; any other transport can drive it too.
 """
-import json
-import re
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field, fields
 
-from law_nav import beam_search
+from law_nav import beam_search, wire
 from law_nav.corpus import language, split_sentences
 from law_nav.greedy import SentenceFollower
 from law_nav.policy import MAX_STEPS
+from law_nav.wire import AUTO_ID
 from law_nav_sim.episode import observation_problem
 from law_nav_sim.world import Pose, WorldError, load_world
 
@@ -25,12 +24,7 @@ BUSY_POLICIES = ('queue', 'preempt', 'reject')
 POLL = 0.05          # seconds between re-checks of conditions nobody notifies (a /action match)
 QUOTE = 200          # characters of an over-long instruction echoed back in its outcome
 SHOW_UNKNOWN = 5     # unknown words named in a reason
-AUTO_ID = 'auto-'    # prefix of the ids the planner gives instructions that have none
-# ECMA-48 escape sequences (colours, cursor moves, titles): CSI (ESC [ or 0x9b ... final byte),
-# OSC (ESC ] ... BEL or ESC \), and the two-character ESC ones. Their letters are not words.
-TERMINAL_ESCAPE = re.compile(r'(?:\x1b\[|\x9b)[0-?]*[ -/]*[@-~]?'
-                             r'|\x1b\][^\x07\x1b]*(?:\x07|\x1b\\)?'
-                             r'|\x1b[ -~]?')
+
 
 
 def setting(default, about):
@@ -125,51 +119,12 @@ class Interrupted(Exception):
         self.status, self.reason = status, reason
 
 
-def strip_terminal_codes(text):
-    """``text`` without terminal escape sequences (ESC [ 0 m ...), whose letters would be words."""
-    return TERMINAL_ESCAPE.sub(' ', text)
-
-
 def parse_instruction(data, split=split_sentences):
-    """Return (Job, problem) for the data of one /instruction message.
-
-    The data is the instruction text, or a JSON object with "text" (a string) or "sentences" (a
-    list of strings, followed as given, not split again), and optionally "id" (a string or an
-    integer) and "min_seq" (an integer). Data that starts with ``{`` or ``[`` must be such an
-    object. Without an id, ``job.id`` is None (the planner gives it an automatic one). Terminal
-    escape sequences are removed from the text. Texts are cut into sentences by ``split`` (the
-    model language's splitter).
-    """
-    text = strip_terminal_codes(data)
-    job = Job(None, text, split(text))
-    if not data.lstrip().startswith(('{', '[')):
-        return job, ''
-    try:
-        message = json.loads(data)
-    except ValueError as e:
-        return job, f'not valid JSON ({e}): data that starts with {{ or [ must be a JSON object'
-    if not isinstance(message, dict):
-        return job, f'a JSON instruction must be an object, not a {type(message).__name__}'
-    ident, min_seq = message.get('id'), message.get('min_seq', 0)
-    if ident is not None and (isinstance(ident, bool) or not isinstance(ident, (str, int))):
-        return job, 'a JSON instruction\'s "id" must be a string or an integer'
-    if isinstance(ident, str) and ident.startswith(AUTO_ID):
-        return job, f'a JSON instruction\'s "id" must not start with {AUTO_ID!r}: the planner ' \
-            'numbers instructions without an id that way'
-    job.id = None if ident is None else str(ident)
-    if isinstance(min_seq, bool) or not isinstance(min_seq, int):
-        return job, 'a JSON instruction\'s "min_seq" must be an integer'
-    job.min_seq = min_seq
-    text, sentences = message.get('text'), message.get('sentences')
-    if isinstance(sentences, list) and all(isinstance(t, str) for t in sentences) and text is None:
-        sentences = [strip_terminal_codes(t) for t in sentences]
-        job.text, job.sentences = '\n'.join(sentences), sentences
-    elif isinstance(text, str) and sentences is None:
-        text = strip_terminal_codes(text)
-        job.text, job.sentences = text, split(text)
-    else:
-        return job, 'a JSON instruction needs "text" (a string) or "sentences" (a list of strings)'
-    return job, ''
+    """Return (Job, problem) for the data of one /instruction message (``wire.parse_instruction``)."""
+    found, problem = wire.parse_instruction(data, split)
+    job = Job(found['id'], found['text'], found['sentences'])
+    job.min_seq = found['min_seq']
+    return job, problem
 
 
 def answers(observation, seq, action):
@@ -201,10 +156,8 @@ def outcome(job, status, reason, run=None, max_chars=None):
     run = run or Run(job, [])
     text = job.text if max_chars is None or len(job.text) <= max_chars else \
         job.text[:QUOTE] + f'... ({len(job.text)} characters)'
-    return {'id': job.id, 'text': text, 'status': status, 'reason': reason,
-            'actions': run.actions, 'poses': run.poses,
-            'final_pose': run.poses[-1] if run.poses else None, 'final_seq': run.seq,
-            'sentences': len(run.sentences), 'replans': run.replans}
+    return wire.outcome(job.id, text, status, reason, run.actions, run.poses, run.seq,
+                        len(run.sentences), run.replans)
 
 
 class Planner:

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
-from law_nav import corpus, folds, progress, score
+from law_nav import corpus, folds, progress, score, wire
 from law_nav.bag import BagError, BagWriter
 from law_nav.checkpoint import check_models, folder_lang
 from law_nav.model_files import ModelError
@@ -50,11 +50,9 @@ def test_set(task, maps, limit, lang='en'):
 
 def episode_message(example, texts, config, ident, index, total):
     """The ``/episode`` message of one example (msg_docs/episode.md)."""
-    return {**config, 'id': example.id, 'map': example.map,
-            'model': str(folds.fold_folder(config['models'], example.map)),
-            'start': pose_dict(example.start), 'goal': pose_dict(example.goal), 'sentences': texts,
-            'sentence_ids': example.sentence_ids or [example.id], 'instruction_id': ident,
-            'index': index, 'total': total}
+    return wire.episode(config, example.id, example.map, pose_dict(example.start),
+                        pose_dict(example.goal), texts, example.sentence_ids or [example.id], ident,
+                        str(folds.fold_folder(config['models'], example.map)), index, total)
 
 
 def text(raw):
@@ -219,7 +217,7 @@ def follow_all(session, todo, config, split, tally):
     for i, (e, texts) in enumerate(shown := progress.bar(todo, 'recording', unit='episode')):
         session.use_map(e.map, e.start)
         outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)))
-        if outcome['status'] in score.FINISHED:
+        if outcome['status'] in wire.FINISHED:
             tally.finished += 1
         else:
             tally.failed.append(f'failed: {e.id}: {outcome["status"]}: {outcome["reason"]}')

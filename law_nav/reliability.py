@@ -30,12 +30,12 @@ from std_msgs.msg import String
 
 from law_nav import corpus, score
 from law_nav.bag import BagError
-from law_nav.planner import AUTO_ID, BUSY_POLICIES
+from law_nav.planner import BUSY_POLICIES
 from law_nav.ros.planner_client import PlannerClient, planner_client
 from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
+from law_nav.wire import AUTO_ID, FINISHED
 from law_nav_sim.world import WorldError
 
-FINISHED = score.FINISHED
 STARTUP = 180.0      # seconds for a sim or planner to come up on a busy machine
 ANSWER = 120.0       # seconds for one outcome
 GARBAGE_SHARE = 0.1

@@ -13,9 +13,8 @@ import sys
 
 from law_nav import bag, corpus, metrics
 from law_nav.options import HelpFormatter
+from law_nav.wire import FINISHED
 from law_nav_sim.world import Pose, WorldError
-
-FINISHED = ('stopped', 'max_steps')
 
 
 def as_pose(d):

@@ -7,6 +7,7 @@ import rclpy
 from rclpy.context import Context
 from std_msgs.msg import String
 
+from law_nav import wire
 from law_nav_sim.client import TIMEOUT, SimClient
 from law_nav_sim.interface import (
     ACTION,
@@ -74,11 +75,7 @@ class PlannerClient(SimClient):
         Without ``ident`` an id is made up.
         """
         ident = ident or uuid.uuid4().hex[:12]
-        key = 'text' if isinstance(instruction, str) else 'sentences'
-        message = {'id': ident, key: instruction}
-        if min_seq is not None:
-            message['min_seq'] = min_seq
-        self.instruction_pub.publish(String(data=json.dumps(message)))
+        self.instruction_pub.publish(String(data=wire.instruction(instruction, ident, min_seq)))
         return ident
 
     def outcome(self, ident, timeout=TIMEOUT):
