@@ -13,9 +13,7 @@ scaling   decode time against sentences (100, 1,000, 3,237) and ensemble size (1
 """
 import argparse
 import json
-import os
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -24,7 +22,6 @@ import torch
 from law_nav import corpus, evaluate, folds, greedy, progress, timing, train
 from law_nav.checkpoint import load_member, load_policy
 from law_nav.model import LAW
-from law_nav.options import HelpFormatter
 from law_nav.policy import Policy
 from law_nav_sim.observation import observe
 
@@ -197,47 +194,6 @@ def numbers(text):
         raise argparse.ArgumentTypeError(f'expected comma-separated whole numbers, not {text!r}') from None
 
 
-def main(argv=None, prog='law-nav bench'):
-    """Print one JSON object with the measurements."""
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
-                                     formatter_class=HelpFormatter)
-    parser.add_argument('--models', default='models/vdev', help='per-map model folders to decode with')
-    parser.add_argument('--sentences', type=int, default=200, help='sentences to decode')
-    parser.add_argument('--epochs', type=int, default=25, help='epochs to extrapolate a fold to')
-    parser.add_argument('--members', type=int, default=10, help='ensemble size trained and timed')
-    parser.add_argument('--batch', type=int, default=2, help='examples per member per step')
-    parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
-                        help='train on the mirror images too (as the shipped vDev models)')
-    parser.add_argument('--skip-train', action='store_true', help='time decoding only')
-    parser.add_argument('--skip-evaluate', action='store_true',
-                        help='skip law-nav evaluate of all 3,237 sentences')
-    parser.add_argument('--sizes', type=numbers, default=(100, 1000, 3237),
-                        help='scaling: numbers of sentences decoded (comma-separated; default: '
-                             '100,1000,3237)')
-    parser.add_argument('--ensembles', type=numbers, default=(1, 5, 10, 20),
-                        help='scaling: ensemble sizes (default: 1,5,10,20)')
-    parser.add_argument('--scaling-sentences', type=int, default=300,
-                        help='scaling: sentences decoded at each ensemble size')
-    parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
-    parser.add_argument('--out', help='also store the measurements in this JSON file, replacing the keys '
-                                      "measured and keeping the others (e.g. docs/bench.json's 'planner')")
-    args = parser.parse_args(argv)
-    torch.set_num_threads(args.threads)
-    result = {'threads': args.threads, 'mirror': args.mirror,
-              'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
-              'command': ' '.join(['law-nav bench', *(sys.argv[2:] if argv is None else argv)]),
-              'load_average_at_start': os.getloadavg(),
-              'shipped_training': shipped_training(args.models),
-              'decode': bench_decode(args.models, args.sentences)}
-    if not args.skip_evaluate:
-        result['evaluate_all_sentences'] = bench_evaluate(args.models)
-    result['scaling'] = bench_scaling(args.models, args.sizes, args.ensembles, args.scaling_sentences)
-    if not args.skip_train:
-        result['train'] = bench_train(args.epochs, args.members, args.batch, args.mirror)
-    print(json.dumps(result, indent=1))
-    if args.out:
-        store(args.out, result)
-    return 0
 
 
 def store(path, result):

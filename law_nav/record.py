@@ -11,10 +11,8 @@ Faults lose nothing already done: on Ctrl-C, SIGTERM, a planner or sim that dies
 instruction that times out, the open storage file is finished and the run says what failed;
 ``--resume`` continues the bag with the examples it lacks. Layout: ``msg_docs/bag.md``.
 """
-import argparse
 import json
 import signal
-import sys
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -25,15 +23,12 @@ from std_msgs.msg import String
 from law_nav import corpus, folds, progress, score, wire
 from law_nav.bag import BagError, BagWriter
 from law_nav.checkpoint import check_models, folder_lang
-from law_nav.model_files import ModelError
-from law_nav.options import HelpFormatter
 from law_nav.ros.planner_client import PlannerClient, planner_client
 from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
 from law_nav.ros.recorder_node import Recorder
 from law_nav_sim.client import TIMEOUT
 from law_nav_sim.episode import pose_dict
 from law_nav_sim.interface import EPISODE, publisher
-from law_nav_sim.world import WorldError
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
 ANSWER = 60.0      # seconds for any single answer once running (the planner reports its own timeouts)
@@ -263,34 +258,3 @@ def record(args):
     if left := len(todo) - tally.finished:
         lines.append(f'{left} example(s) not finished: run the same command with --resume to finish them')
     return status or (1 if left else 0), lines
-
-
-def main(argv=None, prog='law-nav record'):
-    """Record and report; exit 0 if every example finished, 130 on Ctrl-C, 143 on SIGTERM, else 1."""
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
-                                     formatter_class=HelpFormatter)
-    parser.add_argument('--models', required=True, help='folder of per-map model folders')
-    parser.add_argument('--task', choices=('single', 'multi'), default='single',
-                        help='single sentences or whole paragraphs')
-    parser.add_argument('--map', choices=corpus.MAPS, action='append',
-                        help='only this test map (repeatable; default: all three)')
-    parser.add_argument('--limit', type=int, help='only the first N examples of each map (default: all)')
-    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='planner decoding')
-    parser.add_argument('--beam', type=int, default=10, help='beam width (--decode beam)')
-    parser.add_argument('--bag', required=True, help='bag directory to write')
-    parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
-                        help='storage plugin of the bag files')
-    parser.add_argument('--split', type=int, default=100,
-                        help='finish a storage file after every N episodes (default 100; 0: one per run)')
-    parser.add_argument('--resume', action='store_true', help='continue an existing bag')
-    args = parser.parse_args(argv)
-    try:
-        status, lines = record(args)
-    except (BagError, ModelError, WorldError) as e:   # bad inputs: nothing was started
-        print(f'{prog}: {e}', file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:   # before anything was started or written
-        return 130
-    for line in lines:
-        print(f'{prog}: {line}', file=sys.stderr if status else sys.stdout)
-    return status

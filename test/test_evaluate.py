@@ -3,7 +3,7 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import checkpoint, corpus, evaluate, folds, metrics, report, train
+from law_nav import checkpoint, cli, corpus, folds, metrics, report
 from law_nav_sim.world import Pose
 
 
@@ -88,10 +88,11 @@ def test_start_headings_turn_the_start_and_keep_the_goal():
 @needs_corpus
 def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     for name in ('grid', 'jelly', 'l'):
-        assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(tmp_path / 'vdev' / name),
+        assert cli.main(['train', '--protocol', 'vdev', '--held-out', name, '--out',
+                         str(tmp_path / 'vdev' / name),
                            '--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16',
                            '--emb', '16', '--quiet']) == 0
-        assert train.main(['--lang', 'zh', '--protocol', 'vdev', '--held-out', name, '--out',
+        assert cli.main(['train', '--lang', 'zh', '--protocol', 'vdev', '--held-out', name, '--out',
                            str(tmp_path / 'vdev-zh' / name), '--members', '1', '--epochs', '1', '--limit',
                            '20', '--hidden', '8', '--emb', '8', '--quiet']) == 0
     (tmp_path / 'vtest').symlink_to(tmp_path / 'vdev')
@@ -102,7 +103,7 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     capsys.readouterr()
     predictions = tmp_path / 'pred.jsonl'
     for task, decode in (('single', 'greedy'), ('multi', 'beam')):
-        assert evaluate.main(['--models', str(tmp_path / 'vdev'), '--task', task, '--decode', decode,
+        assert cli.main(['evaluate', '--models', str(tmp_path / 'vdev'), '--task', task, '--decode', decode,
                               '--beam', '3', '--limit', '2', '--predictions', str(predictions),
                               '--json']) == 0
         out = json.loads(capsys.readouterr().out)
@@ -124,22 +125,22 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
             n = 3 if task == 'single' else 2
             hits += list(r['final_pose'])[:n] == list(e.goal)[:n]
         assert out['accuracy'] == hits / 6
-    assert evaluate.main(['--models', str(tmp_path / 'vdev'), '--task', 'multi', '--start', 'sentence',
+    assert cli.main(['evaluate', '--models', str(tmp_path / 'vdev'), '--task', 'multi', '--start', 'sentence',
                           '--limit', '2', '--json']) == 0
     assert json.loads(capsys.readouterr().out)['start'] == 'sentence'
-    assert evaluate.main(['--models', str(tmp_path / 'vdev'), '--start-heading', 'all',
+    assert cli.main(['evaluate', '--models', str(tmp_path / 'vdev'), '--start-heading', 'all',
                           '--limit', '30', '--map', 'l', '--json']) == 0
     out = json.loads(capsys.readouterr().out)
     assert list(out['headings']) == list(corpus.START_HEADINGS)
     assert out['mean_over_headings']['accuracy'] == sum(r['accuracy'] for r in out['headings'].values()) / 4
     assert out['headings']['h']['unknown_start']['n'] > 0
-    assert evaluate.main(['--models', str(tmp_path / 'nothing'), '--json']) == 1
+    assert cli.main(['evaluate', '--models', str(tmp_path / 'nothing'), '--json']) == 1
     md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
     readme = tmp_path / 'README.md'
     readme.write_text(f'# x\n{report.README_START}\nold\n{report.README_END}\ntail\n')
     argv = ['--models', str(tmp_path), '--limit', '2', '--out', str(md), '--json-out', str(raw),
             '--readme', str(readme)]
-    assert report.main(argv) == 0
+    assert cli.main(['report', *argv]) == 0
     assert 'old' not in readme.read_text() and '| Mei et al. 2016 (vdev, paper) | 69.98 | 26.07 |' in \
         readme.read_text() and readme.read_text().endswith('tail\n')
     text = md.read_text()
@@ -169,7 +170,8 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
 def test_mirror_option_adds_the_mirror_images_to_training_only(tmp_path, capsys):
     for flag, train_size in (('--mirror', 40), ('--no-mirror', 20)):
         out = tmp_path / flag
-        assert train.main(['--protocol', 'vdev', '--held-out', 'grid', '--out', str(out), '--members', '1',
+        assert cli.main(['train', '--protocol', 'vdev', '--held-out', 'grid', '--out', str(out),
+                         '--members', '1',
                            '--epochs', '1', '--limit', '20', '--hidden', '8', '--emb', '8', flag,
                            '--quiet']) == 0
         *_, meta = checkpoint.load_member(out / 'member-00.pt')
@@ -181,7 +183,7 @@ def test_mirror_option_adds_the_mirror_images_to_training_only(tmp_path, capsys)
 @needs_corpus
 def test_mandarin_training_stores_its_language_and_evaluation_reads_mandarin(tmp_path, capsys):
     out = tmp_path / 'zh'
-    assert train.main(['--lang', 'zh', '--protocol', 'vdev', '--held-out', 'l', '--out', str(out),
+    assert cli.main(['train', '--lang', 'zh', '--protocol', 'vdev', '--held-out', 'l', '--out', str(out),
                        '--members', '1', '--epochs', '1', '--limit', '30', '--hidden', '8', '--emb', '8',
                        '--quiet']) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])['lang'] == 'zh'
@@ -193,9 +195,10 @@ def test_mandarin_training_stores_its_language_and_evaluation_reads_mandarin(tmp
     assert [e.tokens for e, _ in folds.examples_of('single', 'l', lang='zh')] == \
         [zh[e.id].tokens for e in en.values() if e.map == 'l']
     for argv in ([], ['--lang', 'zh']):
-        assert evaluate.main(['--models', str(out), '--map', 'l', '--limit', '3', '--json', *argv]) == 0
+        assert cli.main(['evaluate', '--models', str(out), '--map', 'l', '--limit', '3', '--json',
+                         *argv]) == 0
         assert json.loads(capsys.readouterr().out)['lang'] == 'zh'
-    assert evaluate.main(['--models', str(out), '--map', 'l', '--limit', '3', '--lang', 'en']) == 1
+    assert cli.main(['evaluate', '--models', str(out), '--map', 'l', '--limit', '3', '--lang', 'en']) == 1
     assert 'trained on Mandarin instructions (lang zh), not lang en' in capsys.readouterr().err
 
 

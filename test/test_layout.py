@@ -6,10 +6,10 @@ import functools
 from conftest import REPO
 
 PACKAGES = ('law_nav', 'law_nav_sim')
-# The longest chain of intra-project imports, in modules (issue #10: it was 13, law_nav_sim's
-# modules counted one by one; the target is 7). What is left above 7: law-nav report/draw/explain
-# -> pictures -> ablations -> train -> greedy -> policy -> features -> law_nav_sim.world.
-MAX_DEPTH = 8
+# The longest chain of intra-project imports, in modules, law_nav_sim's counted one by one (issue
+# #10: it was 13 when verbs imported verbs; the target is 7). Left above 7: a verb (law_nav.cli.*)
+# over report/bench -> evaluate -> rerank -> speaker -> checkpoint -> policy -> features -> world.
+MAX_DEPTH = 9
 
 
 def modules(root=REPO):
@@ -72,6 +72,18 @@ def test_longest_chain_counts_modules():
 def test_import_chains_stay_short():
     chain = longest_chain(graph())
     assert len(chain) <= MAX_DEPTH, ' -> '.join(chain)
+
+
+def test_no_module_imports_a_verb():
+    """A verb is a module of ``law_nav.cli`` (the package itself dispatches to them by name)."""
+    for name, targets in graph().items():
+        assert not [t for t in targets if t.startswith('law_nav.cli.')], name
+
+
+def test_every_verb_is_a_module_of_cli():
+    from law_nav.cli import COMMANDS
+    assert {module for module, _ in COMMANDS.values()} == \
+        {name for name in graph() if name.startswith('law_nav.cli.') and name != 'law_nav.cli.__main__'}
 
 
 def test_the_sim_never_imports_law_nav():

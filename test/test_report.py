@@ -5,14 +5,14 @@ import shutil
 from conftest import needs_corpus
 from PIL import Image
 
-from law_nav import ablations, corpus, report, train
+from law_nav import ablations, cli, corpus
 
 TINY = ['--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16', '--emb', '16', '--quiet']
 
 
 def fit(out, *switches):
     for name in corpus.MAPS:
-        assert train.main(['--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
+        assert cli.main(['train', '--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
                            *switches]) == 0
 
 
@@ -31,7 +31,7 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     argv = ['--models', str(models), '--limit', '2', '--out', str(md), '--json-out', str(raw),
             '--readme', str(tmp_path / 'none.md'), '--figures', str(figures)]
     (tmp_path / 'none.md').write_text('no markers\n')
-    assert report.main(argv) == 0
+    assert cli.main(['report', *argv]) == 0
     text = md.read_text()
     for n, heading in enumerate(['Table 1', 'Greedy vs beam', 'Table 3', 'Per test map', 'Table 2',
                                  'Figures', 'Shipped models and training', 'Commands'], 1):
@@ -65,7 +65,7 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     # the checkpoints go; the numbers stay, from the previous run, and so do the logs' curves
     for f in (models / 'ablations' / 'no-aligner').glob('*/member-*.pt'):
         f.unlink()
-    assert report.main([*argv, '--from-json']) == 0
+    assert cli.main(['report', *argv, '--from-json']) == 0
     again = json.loads(raw.read_text())['ablations']['no-aligner']
     assert again['runs'] == entry['runs'] and again['status'] == {m: 'log' for m in corpus.MAPS}
     assert '68.05 | 25.04 |' in md.read_text() and 'not trained yet' not in [

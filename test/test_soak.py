@@ -7,8 +7,8 @@ import random
 from conftest import REPO, needs_corpus
 from helpers.models import HELD_OUT
 
-from law_nav import reliability, soak
-from law_nav.cli import COMMANDS
+from law_nav import reliability
+from law_nav.cli import COMMANDS, soak
 from law_nav.planner import parse_instruction
 
 MODELS = REPO / 'models' / 'vdev'     # shipped: <map> never saw that map

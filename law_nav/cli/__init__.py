@@ -1,0 +1,50 @@
+"""The ``law-nav`` command line: ``law-nav <command> [options]``, one thin module per command.
+
+A command's module (``law_nav.cli.<command>``) parses the options and calls library code; no
+module imports a command's module.
+"""
+import importlib
+import sys
+
+COMMANDS = {
+    'replay': ('law_nav.cli.replay', 'replay every gold action sequence on its map'),
+    'demo': ('law_nav.cli.demo', 'the sim and the planner over DDS, following one instruction'),
+    'bench-planner': ('law_nav.cli.bench_planner', "time the planner's steps and closed loop over DDS"),
+    'train': ('law_nav.cli.train', 'train an ensemble on one fold'),
+    'train-speaker': ('law_nav.cli.train_speaker',
+                      'train a speaker P(words | route) on one fold (reranking)'),
+    'merge': ('law_nav.cli.merge', 'join ensemble slices trained with train --member-range'),
+    'evaluate': ('law_nav.cli.evaluate', 'decode a test set with trained models and score it'),
+    'report': ('law_nav.cli.report', 'regenerate docs/RESULTS.md from the shipped models'),
+    'bench': ('law_nav.cli.bench', 'time training and decoding'),
+    'record': ('law_nav.cli.record', 'run the evaluation through the node graph into a rosbag2 bag'),
+    'score': ('law_nav.cli.score', 'score a recorded bag exactly as evaluate scores'),
+    'soak': ('law_nav.cli.soak',
+             'soak, burst and fault runs through the real processes; docs/RELIABILITY.md'),
+    'draw': ('law_nav.cli.draw', 'draw a world and routes (an example, an instruction, a bag) as PNG'),
+    'explain': ('law_nav.cli.explain', 'draw the route and the attention heat maps of an instruction'),
+    'up': ('law_nav.cli.up', 'start the sim and the planner and keep them running (the launch file)'),
+    'corpus': ('law_nav.cli.corpus', 'check that the SAIL corpus is complete: law-nav corpus check'),
+}
+
+
+def usage():
+    """Return the top-level help text."""
+    lines = ['usage: law-nav <command> [options]', '', 'commands:']
+    width = max(map(len, COMMANDS))
+    lines += [f'  {name:<{width}}  {about}' for name, (_, about) in COMMANDS.items()]
+    return '\n'.join(lines + ['', "run 'law-nav <command> --help' for a command's options"])
+
+
+def main(argv=None):
+    """Dispatch to the command's module; return its exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ('-h', '--help') or argv[0] not in COMMANDS:
+        print(usage(), file=sys.stdout if argv and argv[0] in ('-h', '--help') else sys.stderr)
+        return 0 if argv and argv[0] in ('-h', '--help') else 2
+    module = importlib.import_module(COMMANDS[argv[0]][0])
+    return module.main(argv[1:], prog=f'law-nav {argv[0]}') or 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
