@@ -4,13 +4,13 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from conftest import REPO, needs_corpus
 from helpers.models import HELD_OUT, held_out_model, mandarin_model
+from helpers.processes import LAW_NAV
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
@@ -18,7 +18,6 @@ from std_msgs.msg import String
 from law_nav import bag, corpus, evaluate, score
 from law_nav.ros.planner_client import planner_client
 
-LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
 
 pytestmark = needs_corpus

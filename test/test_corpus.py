@@ -1,9 +1,9 @@
 import json
 import subprocess
-import sys
 
 import pytest
 from conftest import REPO, needs_corpus
+from helpers.processes import LAW_NAV
 
 from law_nav import corpus
 from law_nav_sim.world import MIRROR, Pose
@@ -45,7 +45,7 @@ def test_start_heading_policies():
 
 
 def test_replay_command_reports_only_the_known_bad_examples():
-    out = subprocess.run([sys.executable, '-m', 'law_nav.cli', 'replay', '--json'], cwd=REPO,
+    out = subprocess.run([*LAW_NAV, 'replay', '--json'], cwd=REPO,
                          capture_output=True, text=True, timeout=300, check=True).stdout
     report = json.loads(out)
     assert {k: (r['pass'], r['fail'], r['failures']) for k, r in report.items()} == {

@@ -6,10 +6,11 @@ import subprocess
 import sys
 
 from conftest import REPO, needs_corpus
+from helpers.processes import LAW_NAV
 
 from law_nav_sim.world import CORPUS_WORLDS, DEMO_WORLD
 
-CHECK = [sys.executable, '-m', 'law_nav.cli', 'corpus', 'check']
+CHECK = [*LAW_NAV, 'corpus', 'check']
 
 
 def check(data, *args):

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO
 from helpers.models import walker
+from helpers.processes import LAW_NAV
 
 FASTDDS = shutil.which('fastdds') or str(Path(sys.executable).with_name('fastdds'))
 
@@ -39,7 +40,7 @@ def discovery_server():
 
 def test_the_demo_runs_through_a_discovery_server(discovery_server, domain):
     env = {**os.environ, 'ROS_DISCOVERY_SERVER': discovery_server, 'ROS_DOMAIN_ID': str(domain)}
-    done = subprocess.run([sys.executable, '-m', 'law_nav.cli', 'demo', '--model', str(walker()),
+    done = subprocess.run([*LAW_NAV, 'demo', '--model', str(walker()),
                            '--instruction', 'go forward', '--json'],
                           capture_output=True, text=True, timeout=300, env=env, cwd=REPO)
     assert done.returncode == 0, done.stderr

@@ -2,18 +2,16 @@
 import fractions
 import os
 import subprocess
-import sys
 
 import torch
 from conftest import REPO
+from helpers.processes import LAW_NAV
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
 from law_nav import bag
 from law_nav.checkpoint import load_member, load_policy
 from law_nav.model_files import ModelError, model_folder, package_folders
-
-LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 
 
 def law_nav(*args, cwd=REPO):

@@ -3,11 +3,11 @@
 import ast
 import signal
 import subprocess
-import sys
 
 from conftest import REPO
 from helpers.graph import AT_WALL, TIMEOUT, WALK, client
 from helpers.models import walker
+from helpers.processes import LAW_NAV
 
 from law_nav import up
 from law_nav.ros.planner_node import parameters
@@ -15,7 +15,7 @@ from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
 from law_nav_sim.sim_node import PARAMETERS
 
 LAUNCH = REPO / 'launch' / 'law_nav.launch.py'
-UP = [sys.executable, '-m', 'law_nav.cli', 'up']
+UP = [*LAW_NAV, 'up']
 
 
 def literal(tree, name):

@@ -81,10 +81,11 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
                     'print(*m.requires("law_nav"), sep="\\n")']).split('\n')
     for needed in ('torch', 'numpy', 'rosbags', 'mcap', 'ruamel.yaml', 'tqdm'):
         assert any(r.startswith(needed) for r in requires), (needed, requires)
-    env = dict(os.environ, AMENT_PREFIX_PATH=str(venv))
+    installed = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}   # the venv's copy only
+    env = dict(installed, AMENT_PREFIX_PATH=str(venv))
     assert run([str(python), '-c', ROS_RUN], env=env).strip() == str(venv / 'lib/law_nav/sim')
-    assert run([str(python), '-c', WHERE], cwd=tmp_path).startswith(str(site))
-    assert 'replay' in run([str(venv / 'bin' / 'law-nav'), '--help'])
+    assert run([str(python), '-c', WHERE], cwd=tmp_path, env=installed).startswith(str(site))
+    assert 'replay' in run([str(venv / 'bin' / 'law-nav'), '--help'], env=installed)
     for name in NODES:
         assert_answers_help(venv / 'bin' / f'law-nav-{name}', env)
     assert_sim_serves([str(venv / 'bin' / 'law-nav-sim')], env)

@@ -4,7 +4,6 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -12,10 +11,11 @@ import pytest
 from conftest import REPO
 from helpers.graph import AT_WALL, WALK
 from helpers.models import mandarin_model, walker
+from helpers.processes import LAW_NAV
 
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS
 
-DEMO = [sys.executable, '-m', 'law_nav.cli', 'demo']
+DEMO = [*LAW_NAV, 'demo']
 DEFAULT_MODEL = REPO / 'models' / 'default'
 
 

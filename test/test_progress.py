@@ -5,15 +5,13 @@ import os
 import pty
 import struct
 import subprocess
-import sys
 import termios
 import threading
 
 from conftest import REPO, needs_corpus
+from helpers.processes import LAW_NAV
 
 from law_nav import progress
-
-LAW_NAV = [sys.executable, '-m', 'law_nav.cli']
 
 
 def run(args, terminal):

@@ -1,7 +1,6 @@
 """Model folders for the planner tests: a scripted walker, a tiny trained model, a shipped one."""
 import random
 import subprocess
-import sys
 import tempfile
 from functools import lru_cache
 from pathlib import Path
@@ -9,6 +8,7 @@ from pathlib import Path
 import torch
 from conftest import REPO
 
+from helpers.processes import LAW_NAV
 from law_nav.checkpoint import save_member
 from law_nav.features import BLOCKED
 from law_nav.model import LAW, Config
@@ -75,7 +75,7 @@ def held_out_model():
     if any(shipped.glob('member-*.pt')):
         return shipped
     out = Path(tempfile.mkdtemp(prefix='law_nav_tiny_'))
-    subprocess.run([sys.executable, '-m', 'law_nav.cli', 'train', '--protocol', 'vdev',
+    subprocess.run([*LAW_NAV, 'train', '--protocol', 'vdev',
                     '--held-out', HELD_OUT, '--members', '2', '--epochs', '5', '--hidden', '32',
                     '--emb', '32', '--limit', '1500', '--quiet', '--out', str(out)],
                    check=True, cwd=REPO, timeout=900, capture_output=True)
@@ -93,7 +93,7 @@ def mandarin_model(which):
     if which == 'shipped':
         return MANDARIN if any(MANDARIN.glob('member-*.pt')) else None
     out = Path(tempfile.mkdtemp(prefix='law_nav_tiny_zh_'))
-    subprocess.run([sys.executable, '-m', 'law_nav.cli', 'train', '--lang', 'zh', '--protocol', 'vdev',
+    subprocess.run([*LAW_NAV, 'train', '--lang', 'zh', '--protocol', 'vdev',
                     '--held-out', HELD_OUT, '--members', '2', '--epochs', '4', '--hidden', '32',
                     '--emb', '32', '--limit', '400', '--quiet', '--out', str(out)],
                    check=True, cwd=REPO, timeout=900, capture_output=True)

@@ -15,6 +15,7 @@ from law_nav.ros.processes import Child
 
 SIM = [sys.executable, '-m', SIM_MODULE]
 RECORDER = [sys.executable, '-m', RECORDER_MODULE]
+LAW_NAV = [sys.executable, '-m', 'law_nav.cli']   # the law-nav command of this checkout
 STOP_TIMEOUT = 30
 SOURCES = ('setup.py', 'setup.cfg', 'package.xml', 'resource', 'law_nav', 'law_nav_sim',
            'msg_docs', 'rviz', 'launch')
