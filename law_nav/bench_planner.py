@@ -33,43 +33,6 @@ from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, isolate, sim_par
 from law_nav.timing import percentiles, reference_step
 
 
-class StepClock:
-    """Wraps a planner's observe, instruct and send_action and its policy's step with timers."""
-
-    def __init__(self, planner):
-        """Install the wrappers on ``planner`` (instance attributes shadow the methods)."""
-        self.latencies, self.model_steps = [], []
-        self._sent = False          # an action is out and its answer not yet here
-        self._answered_at = None    # when the answer to the last action arrived
-        observe, instruct, send = planner.observe, planner.instruct, planner._send_action
-        step = planner.policy.step
-
-        def timed_observe(observation):
-            if self._sent:
-                self._sent, self._answered_at = False, time.perf_counter()
-            observe(observation)
-
-        def timed_instruct(data):
-            self._answered_at = None   # the next action is an instruction's first
-            return instruct(data)
-
-        def timed_send(action):
-            send(action)
-            if self._answered_at is not None:
-                self.latencies.append(time.perf_counter() - self._answered_at)
-            self._sent, self._answered_at = True, None
-
-        def timed_step(*args):
-            t0 = time.perf_counter()
-            result = step(*args)
-            self.model_steps.append(time.perf_counter() - t0)
-            return result
-
-        planner.observe, planner.instruct = timed_observe, timed_instruct
-        planner._send_action = timed_send
-        planner.policy.step = timed_step
-
-
 def examples(world, n, seed, lang='en'):
     """``n`` single sentences of map ``world`` in language ``lang`` (seeded sample)."""
     pool = [e for e in corpus.load_single(lang=lang) if e.map == world]
@@ -196,7 +159,8 @@ def bench(model, world, n, seed, instructions=0, startup=STARTUP):
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     try:
-        clock = StepClock(node.planner)
+        latencies = node.steps.history = []          # the node's own step timer
+        model_steps = node.planner.policy.step_seconds = []
         outcomes, loop_seconds, reset_seconds = closed_loop(sample)
     finally:
         executor.shutdown()
@@ -204,7 +168,7 @@ def bench(model, world, n, seed, instructions=0, startup=STARTUP):
         rclpy.try_shutdown(context=context)
         sim.stop()
     policy, w = node.planner.policy, corpus.world(world)
-    del policy.step   # untimed again
+    policy.step_seconds = None   # untimed again
     t0 = time.perf_counter()
     offline = [greedy.follow(policy, w, e.start, [e.tokens])[0] for e in sample]
     offline_seconds = time.perf_counter() - t0
@@ -212,7 +176,7 @@ def bench(model, world, n, seed, instructions=0, startup=STARTUP):
     reference.append(reference_step())
     load.append(os.getloadavg()[0])
     ref = statistics.mean(reference)
-    lat, step = percentiles(clock.latencies), percentiles(clock.model_steps)
+    lat, step = percentiles(latencies), percentiles(model_steps)
     report = {'model': str(model), 'members': policy.model.members, 'world': world, 'lang': policy.lang,
               'instructions': len(sample), 'actions': sum(len(o['actions']) for o in outcomes),
               'step_latency': lat, 'model_step': step,

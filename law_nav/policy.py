@@ -1,4 +1,5 @@
 """A trained ensemble as a step-by-step policy: the one interface evaluation and the planner share."""
+import time
 from dataclasses import dataclass
 
 import torch
@@ -56,6 +57,7 @@ class Policy:
         """
         self.model, self.vocab, self.lang = model.eval(), vocab, lang
         self.meta = dict(meta or {})
+        self.step_seconds = None   # a list: every ``step`` appends how long it took (benchmarks)
 
     @torch.inference_mode()
     def memory(self, tokens, lengths):
@@ -75,10 +77,14 @@ class Policy:
     @torch.inference_mode()
     def step(self, sentence, state, observations):
         """Given one observation per hypothesis, return (probabilities (B, 4), new state)."""
+        t0 = time.perf_counter()
         y = featurize_tensor(observations).expand(self.model.members, -1, -1)
         memory = sentence.memory.repeat(len(observations))
         logits, state = self.model.step(memory, state, y)
-        return ensemble_probs(logits)[0], state
+        probs = ensemble_probs(logits)[0]
+        if self.step_seconds is not None:
+            self.step_seconds.append(time.perf_counter() - t0)
+        return probs, state
 
 
     @torch.inference_mode()

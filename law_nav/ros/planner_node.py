@@ -80,6 +80,7 @@ class StepTimer:
     def __init__(self):
         """No step timed yet."""
         self.last = None          # seconds, of the latest step
+        self.history = None       # a list: every step's latency is appended (benchmarks)
         self._sent = False        # an action is out and its answer not yet here
         self._answered = None     # when the answer to the last action arrived
 
@@ -96,6 +97,8 @@ class StepTimer:
         """An action was published."""
         if self._answered is not None:
             self.last = time.perf_counter() - self._answered
+            if self.history is not None:
+                self.history.append(self.last)
         self._sent, self._answered = True, None
 
 
