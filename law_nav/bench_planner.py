@@ -43,8 +43,8 @@ def closed_loop(sample):
     """Follow every example over DDS (sim reset to its start first); return outcomes and times."""
     outcomes, loop_seconds, reset_seconds = [], 0.0, 0.0
     with planner_client('law_nav_bench') as c:
-        c.wait_ready()
-        c.wait_planner()
+        c.wait_ready(STARTUP)   # the sim child may still be importing
+        c.wait_planner(STARTUP)
         c.instruct(sample[0].text, min_seq=c.reset_to(sample[0].start))   # warm-up, not timed
         for e in progress.bar(sample, 'closed loop', unit='instruction'):   # outside the timed steps
             t0 = time.perf_counter()
