@@ -43,7 +43,8 @@ def main(argv=None, prog='law-nav bench'):
                         help='scaling: sentences decoded at each ensemble size')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--out', help='also store the measurements in this JSON file, replacing the keys '
-                                      "measured and keeping the others (e.g. docs/bench.json's 'planner')")
+                                      "measured and keeping the others (e.g. docs/bench.json's 'planner'; "
+                                      'default: print only)')
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
     result = {'threads': args.threads, 'mirror': args.mirror,
