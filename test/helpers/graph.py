@@ -9,6 +9,9 @@ from law_nav.ros.planner_client import planner_client
 
 PLANNER = [sys.executable, '-m', 'law_nav.ros.planner_node']
 TIMEOUT = 60.0   # generous: the machine is shared with training runs
+# Start-up of a sim and a planner: a wait on the event, so only a failure takes this long (at load
+# 14 on 2 cores a planner took 110 s to be ready; three ros tests failed on a 60 s wait).
+STARTUP = 5 * TIMEOUT
 # A planner that outwaits every test wait: a paused (SIGSTOPped) sim never races its timeout.
 PATIENT = f'observation_timeout:={10 * TIMEOUT}'
 
@@ -35,8 +38,8 @@ def client(sim=True):
     """A PlannerClient matched with the planner (and, if ``sim``, with the sim's observation)."""
     with planner_client('law_nav_test') as c:
         if sim:
-            c.wait_ready(TIMEOUT)
-        c.wait_planner(TIMEOUT)
+            c.wait_ready(STARTUP)
+        c.wait_planner(STARTUP)
         yield c
 
 
