@@ -4,6 +4,7 @@ import ast
 import signal
 import subprocess
 
+import pytest
 from conftest import REPO
 from helpers.graph import AT_WALL, TIMEOUT, WALK, client
 from helpers.models import walker
@@ -69,9 +70,16 @@ def test_law_nav_up_takes_the_launch_arguments():
     assert up.__doc__.split('\n')[0] in help_text
 
 
-def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c():
+def ignoring_ctrl_c():
+    """Start as a background job of a shell without job control does: SIGINT ignored (SIG_IGN)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize('inherited', ['default', 'ignored'])
+def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
     proc = subprocess.Popen(UP + ['--model', str(walker()), '--start', '0', '0', '90'], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=ignoring_ctrl_c if inherited == 'ignored' else None)
     try:
         with client() as c:
             out = c.instruct('go forward', TIMEOUT)

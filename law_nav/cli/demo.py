@@ -2,12 +2,11 @@
 import argparse
 import json
 import os
-import signal
 
 from law_nav import demo as library
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS, describe, model_lang, run, scenario
 from law_nav.options import HelpFormatter
-from law_nav.ros.processes import interrupt, isolate
+from law_nav.ros.processes import interrupt_on_signals, isolate
 from law_nav_sim.world import WorldError
 
 
@@ -36,7 +35,7 @@ def main(argv=None, prog='law-nav demo'):
           f'ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}; starting the sim and the planner',
           flush=True)
     params = [f'decode:={args.decode}'] + ([f'model:={args.model}'] if args.model else [])
-    signal.signal(signal.SIGTERM, interrupt)   # stop the children on SIGTERM too
+    interrupt_on_signals()   # stop the children on Ctrl-C and SIGTERM
     try:
         outcome = run(world, start, text, params)
     except (RuntimeError, TimeoutError) as e:

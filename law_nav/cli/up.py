@@ -1,12 +1,11 @@
 """``law-nav up``: the options; the work is ``law_nav.up``."""
 import argparse
 import os
-import signal
 import sys
 
 from law_nav import up as library
 from law_nav.options import HelpFormatter
-from law_nav.ros.processes import interrupt
+from law_nav.ros.processes import interrupt_on_signals
 from law_nav.up import up
 from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
 
@@ -30,5 +29,5 @@ def main(argv=None, prog='law-nav up'):
     print(f'{prog}: sim (world {args.world}, start {args.start}) and planner (decode {args.decode}) '
           f'on ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID", "0")}; Ctrl-C stops both. Try: '
           'python -m law_nav_sim.drive, or publish a std_msgs/String on /instruction', flush=True)
-    signal.signal(signal.SIGTERM, interrupt)
+    interrupt_on_signals()   # stop the children on Ctrl-C and SIGTERM
     return up(args.world, args.start, params, lambda line: print(f'{prog}: {line}', file=sys.stderr))

@@ -92,6 +92,12 @@ def interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def interrupt_on_signals():
+    """Make Ctrl-C and SIGTERM raise KeyboardInterrupt, even if SIGINT came in ignored (background)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, interrupt)
+
+
 def isolate():
     """Keep DDS discovery on this host, and on a domain of its own unless one is set."""
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
