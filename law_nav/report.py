@@ -3,7 +3,9 @@
 Every number is measured here by ``law_nav.evaluate`` on the models under --models; the paper's
 numbers and the other systems are quoted from Mei, Bansal & Walter (AAAI 2016), Tables 1 and 3.
 Where ``<models>/vdev-zh`` (or ``vtest-zh``) exists, the Mandarin models trained with
-``law-nav train --lang zh`` are measured too and shown beside English.
+``law-nav train --lang zh`` are measured too and shown beside English. Where ``<models>/vdev-speaker``
+(or ``vdev-zh-speaker``) exists, the beam is also reranked by those speakers (``law-nav evaluate
+--speaker DIR --speaker-weight auto``: the weight chosen on each fold's validation split).
 """
 import json
 import sys
@@ -13,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from law_nav import ablations, evaluate, folds
+from law_nav import ablations, corpus, evaluate, folds
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
@@ -32,6 +34,8 @@ SETTINGS = [('greedy', 1), ('beam', 1), ('greedy', None), ('beam', None)]   # (d
 MAIN_START = folds.STARTS[0]   # multi's headline start: the paragraph's own first pose (strict)
 OTHER_START = 'sentence'          # multi is also measured from its first sentence's start
 MANDARIN = 'zh'             # <models>/<protocol>-zh holds the Mandarin folds
+SPEAKER = 'speaker'         # <models>/<model folder>-speaker holds the speakers of those folds
+SPEAKER_RUNS = (('single', MAIN_START), ('multi', MAIN_START))   # beam 10, weight chosen on validation
 MANDARIN_SETTINGS = [('single', 'greedy', MAIN_START), ('single', 'beam', MAIN_START),
                      ('multi', 'greedy', MAIN_START), ('multi', 'beam', MAIN_START),
                      ('multi', 'beam', OTHER_START)]   # (task, decode, start), whole ensembles
@@ -51,45 +55,59 @@ def model_folder(protocol, lang='en'):
     return protocol if lang == 'en' else f'{protocol}-{lang}'
 
 
-def command(models, protocol, task, decode, members, limit, start=MAIN_START, lang='en'):
+def speaker_folder(protocol, lang='en'):
+    """The speakers' folder (under --models) of the follower folder ``model_folder(protocol, lang)``."""
+    return f'{model_folder(protocol, lang)}-{SPEAKER}'
+
+
+def command(models, protocol, task, decode, members, limit, start=MAIN_START, lang='en', spoken=False):
     """The ``law-nav evaluate`` command line that reproduces one measurement."""
     cmd = f'law-nav evaluate --models {models}/{model_folder(protocol, lang)} --task {task} --decode {decode}'
     cmd += ' --beam 10' if decode == 'beam' else ''
     cmd += f' --members {members}' if members else ''
     cmd += f' --start {start}' if task == 'multi' else ''   # evaluate's default start has changed
     cmd += f' --lang {lang}' if lang != 'en' else ''
+    cmd += f' --speaker {models}/{speaker_folder(protocol, lang)} --speaker-weight auto' if spoken else ''
     return cmd + (f' --limit {limit}' if limit else '') + ' --json'
 
 
+def speakers_of(models, protocol, lang, spoken):
+    """The speakers' folder to rerank with (``spoken``), else None."""
+    return Path(models) / speaker_folder(protocol, lang) if spoken else None
+
+
 def run(job):
-    """One evaluation (a process-pool task): (models, protocol, task, decode, members, limit, start, lang)."""
-    models, protocol, task, decode, members, limit, start, lang = job
+    """One evaluation (a pool task): (models, protocol, task, decode, members, limit, start, lang, spoken)."""
+    models, protocol, task, decode, members, limit, start, lang, spoken = job
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / model_folder(protocol, lang), task, decode, 10, MAPS, limit, members,
-                          start=start, lang=lang)
+                          start=start, lang=lang, speakers=speakers_of(models, protocol, lang, spoken),
+                          speaker_weight='auto')
     return {**r, 'protocol': protocol, 'command': command(*job),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 
 # Start-heading robustness and the planner's segmentation (vDev, whole ensembles, strict multi):
-# (task, decode, start heading, segmentation)
-ROBUSTNESS = [('single', 'greedy', 'all', 'gold'), ('single', 'beam', 'all', 'gold'),
-              ('multi', 'beam', 'all', 'gold'), ('multi', 'beam', 'convention', 'planner')]
+# (task, decode, start heading, segmentation, reranked by the speakers); the last two need vdev-speaker
+ROBUSTNESS = [('single', 'greedy', 'all', 'gold', False), ('single', 'beam', 'all', 'gold', False),
+              ('multi', 'beam', 'all', 'gold', False), ('multi', 'beam', 'convention', 'planner', False),
+              ('single', 'beam', 'all', 'gold', True), ('multi', 'beam', 'all', 'gold', True)]
 
 
-def robustness_command(models, task, decode, heading, segmentation, limit):
+def robustness_command(models, task, decode, heading, segmentation, spoken, limit):
     """The ``law-nav evaluate`` command line of one robustness measurement."""
-    cmd = command(models, 'vdev', task, decode, None, limit).removesuffix(' --json')
+    cmd = command(models, 'vdev', task, decode, None, limit, spoken=spoken).removesuffix(' --json')
     cmd += f' --start-heading {heading}' + (f' --segmentation {segmentation}' if task == 'multi' else '')
     return cmd + ' --json'
 
 
 def run_robustness(job):
-    """One robustness evaluation (a pool task): (models, task, decode, heading, segmentation, limit)."""
-    models, task, decode, heading, segmentation, limit = job
+    """One robustness evaluation (a pool task): (models, task, decode, heading, segm., spoken, limit)."""
+    models, task, decode, heading, segmentation, spoken, limit = job
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / 'vdev', task, decode, 10, MAPS, limit, heading=heading,
-                          segmentation=segmentation)
+                          segmentation=segmentation, speakers=speakers_of(models, 'vdev', 'en', spoken),
+                          speaker_weight='auto')
     return {**r, 'protocol': 'vdev', 'command': robustness_command(*job),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
@@ -104,26 +122,30 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
     Runs of the other protocols are taken from ``previous`` (an earlier report's JSON). So are the
     Table 2 ablations whose checkpoints are not all here; those that are are evaluated.
     """
-    todo = [(str(models), p, t, d, m, limit, MAIN_START, 'en')
+    todo = [(str(models), p, t, d, m, limit, MAIN_START, 'en', False)
             for p in protocols for t in TASKS for d, m in SETTINGS]
-    todo += [(str(models), p, 'multi', d, None, limit, OTHER_START, 'en')
+    todo += [(str(models), p, 'multi', d, None, limit, OTHER_START, 'en', False)
              for p in protocols for d in ('greedy', 'beam')]
-    todo += [(str(models), p, t, d, None, limit, st, MANDARIN) for p in protocols
+    todo += [(str(models), p, t, d, None, limit, st, MANDARIN, False) for p in protocols
              if (Path(models) / model_folder(p, MANDARIN)).is_dir() for t, d, st in MANDARIN_SETTINGS]
+    todo += [(str(models), p, t, 'beam', None, limit, st, lang, True) for p in protocols
+             for lang in ('en', MANDARIN) if (Path(models) / speaker_folder(p, lang)).is_dir()
+             for t, st in SPEAKER_RUNS]
     present = [a for a in ablations.ABLATIONS[1:]
                if set(ablations.status(models, a).values()) == {'checkpoints'}]
-    todo += [(str(models), ablation_protocol(a), t, 'beam', None, limit, st, 'en')
+    todo += [(str(models), ablation_protocol(a), t, 'beam', None, limit, st, 'en', False)
              for a in present for t, st in ABLATION_RUNS]
     runs = [r for r in (previous or {}).get('runs', []) if r['protocol'] not in protocols]
     alone = {p: a for p, a in (previous or {}).get('member_accuracy', {}).items() if p not in protocols}
     abl = {}
-    robust = [(str(models), *r, limit) for r in ROBUSTNESS] if 'vdev' in protocols else []
+    spoken = (Path(models) / speaker_folder('vdev')).is_dir()
+    robust = [(str(models), *r, limit) for r in ROBUSTNESS if 'vdev' in protocols and (spoken or not r[-1])]
     with ProcessPoolExecutor(jobs) as pool:
         robustness = list(progress_bar.bar(pool.map(run_robustness, robust), 'robustness', total=len(robust),
                                            unit='run')) or (previous or {}).get('robustness', [])
         for r in progress_bar.bar(pool.map(run, todo), 'evaluations', total=len(todo), unit='run'):
             progress(f'{r["protocol"]} {r["lang"]} {r["task"]} {r["decode"]} members={r["members"] or "all"} '
-                     f'start={r["start"]}: '
+                     f'start={r["start"]}{" +speaker" if "speaker" in r else ""}: '
                      f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
             if r['protocol'] in PROTOCOLS:
                 runs.append(r)
@@ -186,15 +208,21 @@ def measure_ablations(models, present, runs, limit, previous=None):
     return out
 
 
-def find(results, protocol, task, decode, members, start=MAIN_START, lang='en'):
-    """The run with these settings.
+def find(results, protocol, task, decode, members, start=MAIN_START, lang='en', spoken=False):
+    """The run with these settings (``spoken``: reranked by the speakers).
 
     Runs from before ``--start`` started multi at the paragraph's path; runs from before ``--lang``
     are English.
     """
     return next(r for r in results['runs'] if (r['protocol'], r['task'], r['decode'], r['members'])
                 == (protocol, task, decode, members) and r.get('lang', 'en') == lang
-                and (task == 'single' or r.get('start', 'paragraph') == start))
+                and (task == 'single' or r.get('start', 'paragraph') == start) and ('speaker' in r) == spoken)
+
+
+def reranked(results, lang='en'):
+    """The protocols that have speaker-reranked runs in ``lang``, in order."""
+    return [p for p in measured(results, lang) if any(r['protocol'] == p and r.get('lang', 'en') == lang
+                                                      and 'speaker' in r for r in results['runs'])]
 
 
 def gap(results, protocol, task):
@@ -219,9 +247,17 @@ def table1(results):
     for protocol in measured(results):
         s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in TASKS)
         out.append(f'| **this repository ({protocol})** | **{pct(s)}** | **{pct(m)}** |')
+    for protocol in reranked(results):
+        s, m = (find(results, protocol, t, 'beam', None, spoken=True)['accuracy'] for t in TASKS)
+        out.append(f'| **this repository ({protocol}) + speaker reranking** | **{pct(s)}** | **{pct(m)}** |')
     for protocol in measured(results, MANDARIN):
         s, m = (find(results, protocol, t, 'beam', None, lang=MANDARIN)['accuracy'] for t in TASKS)
         out.append(f'| **this repository ({protocol}, Mandarin)** | **{pct(s)}** | **{pct(m)}** |')
+    for protocol in reranked(results, MANDARIN):
+        s, m = (find(results, protocol, t, 'beam', None, lang=MANDARIN, spoken=True)['accuracy']
+                for t in TASKS)
+        out.append(f'| **this repository ({protocol}, Mandarin) + speaker reranking** | **{pct(s)}** | '
+                   f'**{pct(m)}** |')
     return out
 
 
@@ -241,16 +277,45 @@ def mandarin(results):
            '| protocol | task | decoding | paragraph start | English | Mandarin | Mandarin - English |',
            '|---|---|---|---|---|---|---|']
     for protocol in protocols:
-        for task, decode, start in MANDARIN_SETTINGS:
-            zh = find(results, protocol, task, decode, None, start, MANDARIN)['accuracy']
+        settings = [(*s, False) for s in MANDARIN_SETTINGS]
+        settings += [(t, 'beam', st, True) for t, st in SPEAKER_RUNS
+                     if protocol in reranked(results, MANDARIN)]
+        for task, decode, start, spoken in settings:
+            zh = find(results, protocol, task, decode, None, start, MANDARIN, spoken)['accuracy']
             try:
-                en = find(results, protocol, task, decode, None, start)['accuracy']
+                en = find(results, protocol, task, decode, None, start, spoken=spoken)['accuracy']
             except StopIteration:
                 en = None
             diff = '–' if en is None else f'{100 * (zh - en):+.2f}'
-            out.append(f'| {protocol} | {task} | {decode}{" 10" if decode == "beam" else ""} | '
+            out.append(f'| {protocol} | {task} | {decode}{" 10" if decode == "beam" else ""}'
+                       f'{" + speaker" if spoken else ""} | '
                        f'{start if task == "multi" else ""} | {pct(en)} | {pct(zh)} | {diff} |')
     return out + ['', CHEN_2012_CHINESE]
+
+
+def speaker_section(results):
+    """Section 1c: the beam reranked by the speakers, beside the beam alone (empty without them)."""
+    rows = [(p, lang) for lang in ('en', MANDARIN) for p in reranked(results, lang)]
+    if not rows:
+        return []
+    out = ['', '### 1c. Pragmatic reranking with a speaker', '',
+           'A speaker P(words | route) trained on the same fold (`law-nav train-speaker`; '
+           '`law_nav.speaker`) rescores the beam\'s final routes: the route maximising (1 - W) follower '
+           '+ W speaker log-probability wins (Fried, Andreas & Klein 2018). W (and whether the speaker is '
+           'taken per word) is chosen on each fold\'s validation split, never on the test map '
+           '(`--speaker-weight auto`). Whole ensembles; ± is the binomial standard error.', '',
+           '| protocol | language | task | beam 10 alone | + speaker | chosen W per test map |',
+           '|---|---|---|---|---|---|']
+    for protocol, lang in rows:
+        for task, start in SPEAKER_RUNS:
+            alone = find(results, protocol, task, 'beam', None, start, lang)
+            spoken = find(results, protocol, task, 'beam', None, start, lang, spoken=True)
+            chosen = ', '.join(f'{m} {c["weight"]} ({c["norm"]})'
+                               for m, c in spoken['speaker']['maps'].items())
+            out.append(f'| {protocol} | {corpus.language(lang).name} | {task} | '
+                       f'{pct(alone["accuracy"])} ± {pct(alone["stderr"])} | '
+                       f'{pct(spoken["accuracy"])} ± {pct(spoken["stderr"])} | {chosen} |')
+    return out
 
 
 def update_readme(path, results):
@@ -279,6 +344,7 @@ def render(results, models='models'):
     out += ['', 'Gap to the paper (ours - paper, points): ' + '; '.join(gaps) + '.']
     out += mandarin(results)
     out += robustness_section(results)
+    out += speaker_section(results)
     out += ['', '## 2. Greedy vs beam, one model vs the ensemble', '',
             '| protocol | models | decoding | single | multi | paper single | paper multi |',
             '|---|---|---|---|---|---|---|']
@@ -372,7 +438,7 @@ def render(results, models='models'):
 
 def robustness_section(results):
     """Section 1b: accuracy from each start heading, strict multi, and the planner's segmentation."""
-    runs = {(r['task'], r['decode'], r['heading'], r.get('segmentation')): r
+    runs = {(r['task'], r['decode'], r['heading'], r.get('segmentation'), 'speaker' in r): r
             for r in results.get('robustness', [])}
     if not runs:
         return []
@@ -393,8 +459,8 @@ def robustness_section(results):
             return '–'
         return f'{pct(r["accuracy"])} ± {pct(r["stderr"])}' + (f' (n={r["n"]})' if n else '')
 
-    wanted = (('single', 'greedy', 'all', None), ('single', 'beam', 'all', None),
-              ('multi', 'beam', 'all', 'gold'))
+    wanted = (('single', 'greedy', 'all', None, False), ('single', 'beam', 'all', None, False),
+              ('multi', 'beam', 'all', 'gold', False))
     greedy, beam, multi = (runs.get(k) for k in wanted)
     groups = ('unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
     for h in folds.HEADINGS[:-1]:
@@ -404,7 +470,13 @@ def robustness_section(results):
     g, b, m = (r['mean_over_headings'] if r else {} for r in (greedy, beam, multi))
     means = [g.get('accuracy'), b.get('accuracy'), *(b.get(k) for k in groups), m.get('accuracy')]
     out.append('| **mean of the four** | ' + ' | '.join(map(pct, means)) + ' |')
-    planner = runs.get(('multi', 'beam', 'convention', 'planner'))
+    beam, multi_spoken = (runs.get((t, 'beam', 'all', seg, True)) for t, seg in (('single', None),
+                                                                                ('multi', 'gold')))
+    if beam and multi_spoken:
+        b, m = beam['mean_over_headings'], multi_spoken['mean_over_headings']
+        means = [b.get('accuracy'), *(b.get(k) for k in groups), m.get('accuracy')]
+        out.append('| **mean of the four, + speaker reranking** | | ' + ' | '.join(map(pct, means)) + ' |')
+    planner = runs.get(('multi', 'beam', 'convention', 'planner', False))
     if planner and multi:
         gold = multi['headings']['convention']
         change = 100 * (planner['accuracy'] - gold['accuracy'])

@@ -10,9 +10,9 @@ from law_nav import ablations, cli, corpus
 TINY = ['--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16', '--emb', '16', '--quiet']
 
 
-def fit(out, *switches):
+def fit(out, *switches, verb='train'):
     for name in corpus.MAPS:
-        assert cli.main(['train', '--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
+        assert cli.main([verb, '--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
                            *switches]) == 0
 
 
@@ -20,6 +20,7 @@ def fit(out, *switches):
 def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     models = tmp_path / 'models'
     fit(models / 'vdev')
+    fit(models / 'vdev-speaker', '--patience', '1', verb='train-speaker')
     (models / 'vtest').symlink_to(models / 'vdev')
     fit(models / 'ablations' / 'no-aligner', '--aligner', 'none')
     log_only = models / 'ablations' / 'uni-encoder' / 'grid'          # trained, checkpoints gone
@@ -36,6 +37,9 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     for n, heading in enumerate(['Table 1', 'Greedy vs beam', 'Table 3', 'Per test map', 'Table 2',
                                  'Figures', 'Shipped models and training', 'Commands'], 1):
         assert f'## {n}. {heading}' in text, heading
+    assert '### 1c. Pragmatic reranking with a speaker' in text
+    assert '| **this repository (vdev) + speaker reranking** |' in text
+    assert '| **mean of the four, + speaker reranking** | |' in text
     rows = {line.split(' | ')[0][2:]: line for line in text.splitlines() if line.startswith('| ')}
     assert 'not trained yet' not in rows['Full model'] and 'not trained yet' not in \
         rows['No aligner (uniform attention)']
@@ -51,6 +55,11 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     assert f'{models}/ablations/uni-encoder/grid --quiet' in text     # ... and the one without models
     assert not any('no-aligner' in c for c in commands)                # trained: no command
     results = json.loads(raw.read_text())
+    spoken = [r for r in results['runs'] if 'speaker' in r]
+    assert [(r['protocol'], r['task']) for r in spoken] == [('vdev', 'single'), ('vdev', 'multi')]
+    assert all(set(r['speaker']['maps']) == set(corpus.MAPS) and '--speaker-weight auto' in r['command']
+               and f'--speaker {models}/vdev-speaker' in r['command'] for r in spoken)
+    assert sum('speaker' in r for r in results['robustness']) == 2
     entry = results['ablations']['no-aligner']
     assert entry['status'] == {m: 'checkpoints' for m in corpus.MAPS} and len(entry['runs']) == 3
     assert len(entry['member_accuracy']) == 2 and entry['folds']['grid']['differs'] == {}
