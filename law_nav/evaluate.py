@@ -12,6 +12,10 @@ test map is decoded by the models that never saw it, and scores are size-weighte
           paragraph's own text with the planner's splitter instead of the corpus's sentences.
 --start-heading: every paragraph and 701 sentences start with an unknown heading; they start at
 h - 90 for the first known heading h (the corpus convention) or at h, h + 90, h + 180 ('all': each).
+--split validation scores the validation set of each fold instead of its test map: single, the
+fold's validation sentences minus copies of training sentences; multi, the paragraphs of the fold's
+validation split (all on its training maps), strict start, gold sentences (``rerank.validation``).
+Recipe choices are made there, never on the test maps; ``per_map`` is then keyed by the fold.
 ``within``: the fraction whose final node is at most d halls from the gold final node (Table 3).
 ``--lang``: the instruction language (en, or zh: the Mandarin translation); by default the one the
 models were trained on (stored in their files). Asking for another language is an error.
@@ -27,6 +31,8 @@ from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
 from law_nav.folds import examples_of, fold_folder
 from law_nav.model_files import ModelError
+
+SPLITS = ('test', 'validation')   # what a fold is scored on: its test map, or its validation split
 
 
 def language_of(policy, folder, lang=None):
@@ -67,10 +73,26 @@ def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, 
                                                  'beam_accuracy': beam_only, **choice}
 
 
+def check_split(split, start='paragraph', heading='convention', segmentation='gold', speakers=None):
+    """ValueError unless ``split`` is one of ``SPLITS`` and its options fit.
+
+    'validation' scores the corpus start heading, strict start and gold sentences, without speakers.
+    """
+    if split not in SPLITS:
+        raise ValueError(f'unknown split {split!r}; use one of {SPLITS}')
+    if split == 'validation' and (start, heading, segmentation, speakers) != \
+            ('paragraph', 'convention', 'gold', None):
+        raise ValueError('--split validation scores --start paragraph, --start-heading convention and '
+                         '--segmentation gold only, without --speaker')
+
+
 def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
              predictions=None, start='paragraph', heading='convention', segmentation='gold',
-             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum'):
+             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum', split='test'):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
+
+    ``split='validation'``: each fold's validation instructions (``rerank.validation``) instead of
+    its test map ``name``, from the corpus start heading, strict start, gold sentences, no speaker.
 
     ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam
     decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation of the same task).
@@ -79,9 +101,10 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     with their mean; the other keys then describe the convention run. ``lang`` None evaluates in the
     language the models were trained on (the first fold's; the other folds must share it).
     """
+    check_split(split, start, heading, segmentation, speakers)
     if heading == 'all':
         runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
-                            segmentation, lang, speakers, speaker_weight, speaker_norm)
+                            segmentation, lang, speakers, speaker_weight, speaker_norm, split)
                 for h in corpus.START_HEADINGS}
         keys = ('accuracy', 'unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
@@ -94,11 +117,13 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
         folder = fold_folder(models, name)
         policy = load_policy(folder, members)
         lang = language_of(policy, folder, lang)
-        world = corpus.world(name)
-        examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
+        if split == 'validation':
+            examples = rerank.validation(policy.meta, task)[:limit]
+        else:
+            examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)
         with progress.bar(desc=f'{name} {task} {decode}', total=sentences, unit='sentence') as shown:
-            todo = [(world, e.start, s) for e, s in examples]
+            todo = [(corpus.world(e.map), e.start, s) for e, s in examples]
             if speakers is None:
                 followed = decode_all(policy, todo, decode, beam, shown.update)
             else:
@@ -106,15 +131,17 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
                 followed, chosen[name] = reranked(policy, speakers, name, task, todo, goals, beam,
                                                   speaker_weight, speaker_norm, shown.update)
         for (e, sentences), (actions, poses) in zip(examples, followed):
-            results.append(metrics.result(task, e.id, name, e.goal, poses[-1], e, sentences[0], lang))
+            scored = metrics.result(task, e.id, e.map, e.goal, poses[-1], e, sentences[0], lang)
+            results.append({**scored, 'map': name})          # the fold (its test map)
             if predictions is not None:
-                predictions.write(json.dumps({'id': e.id, 'map': name, 'task': task, 'actions': actions,
-                                              'final_pose': list(poses[-1])}) + '\n')
+                predictions.write(json.dumps({'id': e.id, 'map': e.map, 'task': task, 'actions': actions,
+                                              'final_pose': list(poses[-1]),
+                                              **({'fold': name} if split == 'validation' else {})}) + '\n')
     seconds = time.time() - t0
     return {**metrics.summarize(results), 'task': task, 'decode': decode,
             'beam': beam if decode == 'beam' else 1, 'members': members, 'models': str(models),
             'start': start if task == 'multi' else None, 'heading': heading, 'lang': lang,
-            'segmentation': segmentation if task == 'multi' else None, 'seconds': seconds,
+            'segmentation': segmentation if task == 'multi' else None, 'split': split, 'seconds': seconds,
             **({'speaker': {'speakers': str(speakers), 'maps': chosen}} if speakers is not None else {})}
 
 

@@ -9,7 +9,8 @@ Protocols, by map:
   vtest    hold out one map; train on all of both other maps; pick the stopping epoch on the test map.
   default  train on all three maps with a 90/10 paragraph split (the planner's default models).
 ``with_mirror_images`` adds the mirror image of every training sentence (``corpus.mirror``);
-``with_start_headings`` adds its other start-heading readings.
+``with_start_headings`` adds its other start-heading readings. ``paragraph_pairs`` builds, from the
+training paragraphs, one example per two consecutive sentences (``--paragraph-pairs``).
 """
 import random
 from dataclasses import replace
@@ -62,6 +63,32 @@ def with_start_headings(examples, names=tuple(corpus.START_HEADINGS)):
     for e in examples:
         out += [corpus.with_start_heading(e, n) for n in names] if corpus.unknown_start(e) else [e]
     return out
+
+
+def paragraph_pairs(train, lang='en'):
+    """Two-sentence examples from the paragraphs whose sentences are all in ``train``: (pairs, skipped).
+
+    For each consecutive pair (i, i + 1) of gold sentences of such a paragraph, one example whose
+    tokens are sentence i's followed by sentence i + 1's and whose route is sentence i's followed by
+    sentence i + 1's, so sentence i + 1 is learnt from the pose sentence i leaves the robot in. A pair
+    is kept only if the poses chain (sentence i ends exactly where sentence i + 1 starts, heading
+    included); ``skipped`` counts the others. Only ids in ``train`` are used, so a fold's validation
+    and test sentences (and paragraphs with any sentence outside ``train``) never enter.
+    """
+    by = {e.id: e for e in train}
+    pairs, skipped = [], 0
+    for p in corpus.load_paragraphs(lang=lang):
+        if not p.sentence_ids or not all(i in by for i in p.sentence_ids):
+            continue
+        for a, b in zip((by[i] for i in p.sentence_ids), (by[i] for i in p.sentence_ids[1:])):
+            if a.map != b.map or a.path[-1] != b.path[0]:
+                skipped += 1
+                continue
+            pairs.append(replace(a, id=f'{a.id}+{b.id}', text=f'{a.text} {b.text}',
+                                 tokens=a.tokens + b.tokens, path=a.path + b.path[1:],
+                                 actions=a.actions[:-1] + b.actions, sentence_ids=[a.id, b.id],
+                                 raw_path=list(a.raw_path) + [tuple(q) for q in b.path[1:]]))
+    return pairs, skipped
 
 
 def without_copies_of(valid, train):

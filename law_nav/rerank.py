@@ -79,7 +79,7 @@ def validation(meta, task='single'):
     (corpus example, sentences).
     """
     if meta.get('protocol') not in ('vdev', 'default'):
-        raise ModelError(f'speaker weight auto needs a follower trained with a validation split '
+        raise ModelError(f'validation instructions need a follower trained with a validation split '
                          f'(protocol vdev or default), not {meta.get("protocol")!r}')
     fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
     lang = meta.get('lang', 'en')

@@ -193,6 +193,11 @@ def options(prog='law-nav train'):
     parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
                         help='also train on the mirror images of the training maps and sentences '
                              '(left <-> right); the shipped default models used --no-mirror')
+    parser.add_argument('--paragraph-pairs', action='store_true',
+                        help='also train on each two consecutive sentences of the training paragraphs '
+                             'joined (route: the first\'s, then the second\'s from where the first '
+                             'ends; folds.paragraph_pairs), and their mirror images with --mirror '
+                             '(default: off)')
     parser.add_argument('--init-from', metavar='DIR',
                         help='go on training the members in DIR (member-NN.pt of the same fold, '
                              'vocabulary and model options) instead of fresh weights; epoch 0 is '

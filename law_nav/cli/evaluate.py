@@ -8,7 +8,7 @@ import torch
 from law_nav import corpus, rerank
 from law_nav import evaluate as library
 from law_nav.corpus import MAPS
-from law_nav.evaluate import evaluate, weight
+from law_nav.evaluate import SPLITS, check_split, evaluate, weight
 from law_nav.folds import HEADINGS, SEGMENTATIONS, STARTS
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
@@ -38,6 +38,10 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--segmentation', choices=SEGMENTATIONS, default='gold',
                         help="multi: the corpus's sentences (default) or the planner's splitter on the "
                              "paragraph's own text")
+    parser.add_argument('--split', choices=SPLITS, default='test',
+                        help="score each fold's test map (default) or its validation split: single, "
+                             "its validation sentences; multi, its validation paragraphs (on its "
+                             "training maps; convention start heading, strict start, gold sentences)")
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES),
                         help='instruction language (default: the one the models were trained on)')
     parser.add_argument('--speaker', metavar='DIR',
@@ -54,12 +58,16 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     args = parser.parse_args(argv)
+    try:
+        check_split(args.split, args.start, args.start_heading, args.segmentation, args.speaker)
+    except ValueError as e:
+        parser.error(str(e))
     torch.set_num_threads(args.threads)
     out = open(args.predictions, 'w') if args.predictions else None
     try:
         report = evaluate(args.models, args.task, args.decode, args.beam, args.map or MAPS, args.limit,
                           args.members, out, args.start, args.start_heading, args.segmentation, args.lang,
-                          args.speaker, args.speaker_weight, args.speaker_norm)
+                          args.speaker, args.speaker_weight, args.speaker_norm, args.split)
     except (ModelError, WorldError) as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1

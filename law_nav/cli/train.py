@@ -6,7 +6,14 @@ from pathlib import Path
 import torch
 
 from law_nav.checkpoint import save_member
-from law_nav.folds import FOLD_FILE, fold_data, with_mirror_images, with_start_headings, without_copies_of
+from law_nav.folds import (
+    FOLD_FILE,
+    fold_data,
+    paragraph_pairs,
+    with_mirror_images,
+    with_start_headings,
+    without_copies_of,
+)
 from law_nav.train import members_of, options, train
 
 
@@ -21,8 +28,12 @@ def main(argv=None, prog='law-nav train'):
     if args.limit:
         train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
     valid_set = without_copies_of(valid_set, train_set)
+    built, skipped = paragraph_pairs(train_set, args.lang) if args.paragraph_pairs else ([], 0)
+    pairs = {'paragraph_pairs': len(built),
+             'paragraph_pairs_skipped': skipped} if args.paragraph_pairs else {}
     if args.start_headings == 'all':
         train_set, valid_set = with_start_headings(train_set), with_start_headings(valid_set)
+    train_set = train_set + built           # from the corpus start heading only
     if args.mirror:
         train_set = with_mirror_images(train_set)
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
@@ -40,7 +51,7 @@ def main(argv=None, prog='law-nav train'):
                                    args.lr, args.weight_decay, args.unk_rate, args.seed, log,
                                    not args.quiet, args.loss_per, first, start)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'lang': args.lang,
-            'train': len(train_set), 'validation': len(valid_set), 'train_seconds': time.time() - t0,
+            'train': len(train_set), 'validation': len(valid_set), **pairs, 'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}
     for m in range(last - first):
         save_member(out / f'member-{first + m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
