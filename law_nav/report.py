@@ -119,9 +119,12 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
             progress=lambda line: progress_bar.write(line, sys.stdout)):
     """Run the report's evaluations of ``protocols`` (``jobs`` processes); return a JSON-ready dict.
 
-    Runs of the other protocols are taken from ``previous`` (an earlier report's JSON). So are the
-    Table 2 ablations whose checkpoints are not all here; those that are are evaluated.
+    Runs of the other protocols are taken from ``previous`` (an earlier report's JSON), and so are
+    those of a protocol whose checkpoints are not all here (models/vtest ships only its training
+    logs), with its section-7 rows. So are the Table 2 ablations whose checkpoints are not all here;
+    those that are are evaluated.
     """
+    protocols = tuple(p for p in protocols if trained(Path(models) / p))
     todo = [(str(models), p, t, d, m, limit, MAIN_START, 'en', False)
             for p in protocols for t in TASKS for d, m in SETTINGS]
     todo += [(str(models), p, 'multi', d, None, limit, OTHER_START, 'en', False)
@@ -171,9 +174,16 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
                 'epochs': [m['epoch'] for m in metas], 'valid_accuracy': [m['valid_accuracy'] for m in metas],
                 'train_seconds': metas[0]['train_seconds'], 'epochs_run': len(log),
                 'options': metas[0]['options']}
+    folds.update({k: {**f, 'shipped': False} for k, f in (previous or {}).get('folds', {}).items()
+                  if k.split('/')[0] in PROTOCOLS and k.split('/')[0] not in protocols and k not in folds})
     return {'runs': runs, 'member_accuracy': alone, 'folds': folds, 'limit': limit, 'ablations': table2,
             'robustness': robustness,
             'torch': torch.__version__, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
+
+
+def trained(folder):
+    """Whether every per-map fold of ``folder`` has member files."""
+    return all(any((folder / m).glob('member-*.pt')) for m in MAPS)
 
 
 def ablation_protocol(ablation):
@@ -397,11 +407,14 @@ def render(results, models='models'):
             '| folder | members | train / selection sentences | chosen epochs | selection-set accuracy '
             '(mean) | training time | size |', '|---|---|---|---|---|---|---|']
     for name, f in results['folds'].items():
-        out.append(f'| models/{name} | {f["members"]} | {f["train"]} / {f["validation"]} | '
+        shipped = f.get('shipped', True)
+        size = f'{f["bytes"] / 2 ** 20:.1f} MiB' if shipped else 'not shipped'
+        out.append(f'| models/{name}{"" if shipped else " (training log only)"} | {f["members"]} | '
+                   f'{f["train"]} / {f["validation"]} | '
                    f'{min(f["epochs"])}–{max(f["epochs"])} of {f["epochs_run"]} | '
                    f'{100 * mean(f["valid_accuracy"]):.2f} | {f["train_seconds"] / 60:.1f} min | '
-                   f'{f["bytes"] / 2 ** 20:.1f} MiB |')
-    total = sum(f['bytes'] for f in results['folds'].values())
+                   f'{size} |')
+    total = sum(f['bytes'] for f in results['folds'].values() if f.get('shipped', True))
     groups = {}
     for name, f in results['folds'].items():
         options = {'mirror': False, **f['options']}     # models from before --mirror did not mirror

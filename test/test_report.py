@@ -80,4 +80,18 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     assert '68.05 | 25.04 |' in md.read_text() and 'not trained yet' not in [
         line for line in md.read_text().splitlines() if line.startswith('| No aligner')][0]
     assert ablations.status(models, ablations.ABLATIONS[0]) == {m: 'checkpoints' for m in corpus.MAPS}
+    # vtest keeps only its training logs: its numbers and section-7 rows come from the previous run
+    (models / 'vtest').unlink()
+    for name in corpus.MAPS:
+        (models / 'vtest' / name).mkdir(parents=True)
+        shutil.copy(models / 'vdev' / name / 'train.jsonl', models / 'vtest' / name)
+    before = json.loads(raw.read_text())
+    assert cli.main(['report', *argv, '--protocol', 'vtest']) == 0
+    after = json.loads(raw.read_text())
+    assert [r for r in after['runs'] if r['protocol'] == 'vtest'] == \
+        [r for r in before['runs'] if r['protocol'] == 'vtest'] != []
+    assert after['member_accuracy']['vtest'] == before['member_accuracy']['vtest']
+    assert all(after['folds'][f'vtest/{m}']['shipped'] is False for m in corpus.MAPS)
+    assert all(f'| models/vtest/{m} (training log only) |' in md.read_text() for m in corpus.MAPS)
+    assert '| **this repository (vtest)** |' in md.read_text()
     capsys.readouterr()
