@@ -104,7 +104,10 @@ class Speaker(Members):
         for i in range(words.shape[2]):
             state = self.dec(x[:, :, i], state)                         # s_i = LSTM(w_i-1, s_i-1)
             s.append(state[0])
-        s = torch.stack(s, 2)                                           # (M, B, N, hidden)
+        return self.words_out(torch.stack(s, 2), h, real)             # s: (M, B, N, hidden)
+
+    def words_out(self, s, h, real):
+        """Next-word log-probabilities (M, B, N, V) from decoder states ``s`` and route annotations ``h``."""
         beta = torch.einsum('mbnh,mbth->mbnt', self.W(s), h)            # beta_it = (W s_i) . h_t
         alpha = torch.softmax(beta.masked_fill(~real[:, :, None], -1e9), -1)   # alpha_it over steps t
         z = torch.einsum('mbnt,mbth->mbnh', alpha, h)                   # z_i = sum_t alpha_it h_t
@@ -251,15 +254,74 @@ def route_logp(model, vocab, features, routes, sentences, batch=256):
     out = []
     for start in range(0, len(routes), batch):
         part = range(start, min(start + batch, len(routes)))
-        T = max(len(routes[i][0]) for i in part)
-        rows = torch.tensor([routes[i][0] + [0] * (T - len(routes[i][0])) for i in part])
-        acts = torch.tensor([[ACTIONS.index(a) for a in routes[i][1]] + [-1] * (T - len(routes[i][1]))
-                             for i in part])
+        rows, acts = route_tensors([routes[i] for i in part])
         ids = [vocab.ids(sentences[i]) for i in part]
         N = max(map(len, ids))
         tokens = torch.tensor([i + [0] * (N - len(i)) for i in ids])
         lengths = torch.tensor([len(i) for i in ids])
         out += ensemble_logp(model, features[rows], acts, tokens, lengths).tolist()
+    return out
+
+
+def route_tensors(routes):
+    """Feature rows (B, T) and action ids (B, T; -1 past the end) of (rows, action names) routes."""
+    T = max(len(r[0]) for r in routes)
+    rows = torch.tensor([r[0] + [0] * (T - len(r[0])) for r in routes])
+    acts = torch.tensor([[ACTIONS.index(a) for a in r[1]] + [-1] * (T - len(r[1])) for r in routes])
+    return rows, acts
+
+
+def ensemble_mean(logp):
+    """The ensemble's next-word log-probabilities: log of the members' mean probability (dim 0)."""
+    return torch.logsumexp(logp, 0) - torch.log(torch.tensor(float(logp.shape[0])))
+
+
+MAX_WORDS = 40   # longest generated sentence (the longest corpus single sentence has 46 words; 99% <= 24)
+UNK_ID = 1
+
+
+@torch.inference_mode()
+def generate(model, vocab, features, routes, sample=False, generator=None, max_words=MAX_WORDS,
+             batch=256):
+    """Describe each route: a list of (tokens, ensemble log P(tokens, END | route)).
+
+    ``routes`` as ``route_logp``. Word by word from the members' averaged next-word distribution
+    (``ensemble_mean``, the rule ``route_logp`` scores with), never ``<pad>`` or ``<unk>``, and at
+    least one word before ``END`` (an empty sentence reads as ``<unk>``): the most
+    probable word (greedy), or a draw from that distribution renormalised without ``<unk>``
+    (``sample``, from ``generator``). A sentence ends at ``END``, or is cut at ``max_words`` words
+    (its score then ends with the log-probability of ``END`` there). The score is that of the whole
+    distribution, so it equals ``route_logp`` of the sentence.
+    """
+    model.eval()
+    out, M = [], model.members
+    for start in range(0, len(routes), batch):
+        rows, acts = route_tensors(routes[start:start + batch])
+        B = len(rows)
+        h, real, state = model.encode(features[rows].expand(M, -1, -1, -1), acts.expand(M, -1, -1),
+                                      (acts >= 0).sum(-1).expand(M, -1))
+        word = torch.zeros(M, B, dtype=torch.long)
+        done, score = torch.zeros(B, dtype=torch.bool), torch.zeros(B)
+        words = [[] for _ in range(B)]
+        for i in range(max_words + 1):
+            state = model.dec(model.embed[torch.arange(M)[:, None], word], state)
+            logp = ensemble_mean(model.words_out(state[0][:, :, None], h, real)[:, :, 0])   # (B, V)
+            allowed = logp.clone()
+            allowed[:, [0, UNK_ID] + ([2] if i == 0 else [])] = -float('inf')   # a word before END
+            if i == max_words:
+                choice = torch.full((B,), 2)                          # END is id 2
+            elif sample:
+                choice = torch.multinomial(torch.softmax(allowed, -1), 1, generator=generator)[:, 0]
+            else:
+                choice = allowed.argmax(-1)
+            score += logp.gather(1, choice[:, None])[:, 0] * ~done
+            for b in torch.nonzero(~done & (choice != 2))[:, 0].tolist():
+                words[b].append(vocab.words[choice[b]])
+            done |= choice == 2
+            if done.all():
+                break
+            word = choice.expand(M, -1)
+        out += list(zip(words, score.tolist()))
     return out
 
 
@@ -270,7 +332,7 @@ def ensemble_logp(model, features, actions, tokens, lengths):
     steps = (actions >= 0).sum(-1)
     logp = model(features.expand(M, -1, -1, -1), actions.expand(M, -1, -1), steps.expand(M, -1),
                  words.expand(M, -1, -1))
-    mean = torch.logsumexp(logp, 0) - torch.log(torch.tensor(float(M)))          # log mean_m P_m(w | ...)
+    mean = ensemble_mean(logp)                                                    # log mean_m P_m(w | ...)
     return mean.gather(-1, targets.clamp(min=0)[..., None])[..., 0].mul(targets >= 0).sum(-1)
 
 

@@ -198,6 +198,9 @@ def options(prog='law-nav train'):
                              'joined (route: the first\'s, then the second\'s from where the first '
                              'ends; folds.paragraph_pairs), and their mirror images with --mirror '
                              '(default: off)')
+    parser.add_argument('--synthetic', metavar='FILE',
+                        help='also train on the synthetic examples of FILE (law-nav augment; '
+                             'training maps of this fold only; never validation; default: none)')
     parser.add_argument('--init-from', metavar='DIR',
                         help='go on training the members in DIR (member-NN.pt of the same fold, '
                              'vocabulary and model options) instead of fresh weights; epoch 0 is '

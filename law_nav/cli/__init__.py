@@ -13,6 +13,8 @@ COMMANDS = {
     'train': ('law_nav.cli.train', 'train an ensemble on one fold'),
     'train-speaker': ('law_nav.cli.train_speaker',
                       'train a speaker P(words | route) on one fold (reranking)'),
+    'augment': ('law_nav.cli.augment',
+                'synthetic training instructions: sampled routes described by a speaker'),
     'merge': ('law_nav.cli.merge', 'join ensemble slices trained with train --member-range'),
     'evaluate': ('law_nav.cli.evaluate', 'decode a test set with trained models and score it'),
     'report': ('law_nav.cli.report', 'regenerate docs/RESULTS.md from the shipped models'),

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import torch
 
+from law_nav import augment
 from law_nav.checkpoint import save_member
 from law_nav.folds import (
     FOLD_FILE,
@@ -36,6 +37,9 @@ def main(argv=None, prog='law-nav train'):
     train_set = train_set + built           # from the corpus start heading only
     if args.mirror:
         train_set = with_mirror_images(train_set)
+    synthetic = augment.read_synthetic(args.synthetic, augment.training_maps(
+        args.protocol, args.held_out, args.seed)) if args.synthetic else []
+    train_set += synthetic
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
               'head': args.head}
@@ -51,7 +55,8 @@ def main(argv=None, prog='law-nav train'):
                                    args.lr, args.weight_decay, args.unk_rate, args.seed, log,
                                    not args.quiet, args.loss_per, first, start)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'lang': args.lang,
-            'train': len(train_set), 'validation': len(valid_set), **pairs, 'train_seconds': time.time() - t0,
+            'train': len(train_set), 'synthetic': len(synthetic), 'validation': len(valid_set), **pairs,
+            'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}
     for m in range(last - first):
         save_member(out / f'member-{first + m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
