@@ -24,6 +24,7 @@ Scoring is ``law_nav.metrics`` (shared with ``law-nav score``).
 import argparse
 import json
 import time
+from dataclasses import replace
 
 from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker
 from law_nav.batch import Data, Table
@@ -76,14 +77,13 @@ def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, 
 def check_split(split, start='paragraph', heading='convention', segmentation='gold', speakers=None):
     """ValueError unless ``split`` is one of ``SPLITS`` and its options fit.
 
-    'validation' scores the corpus start heading, strict start and gold sentences, without speakers.
+    'validation' scores the strict start and gold sentences, from any start heading, without speakers.
     """
     if split not in SPLITS:
         raise ValueError(f'unknown split {split!r}; use one of {SPLITS}')
-    if split == 'validation' and (start, heading, segmentation, speakers) != \
-            ('paragraph', 'convention', 'gold', None):
-        raise ValueError('--split validation scores --start paragraph, --start-heading convention and '
-                         '--segmentation gold only, without --speaker')
+    if split == 'validation' and (start, segmentation, speakers) != ('paragraph', 'gold', None):
+        raise ValueError('--split validation scores --start paragraph and --segmentation gold only, '
+                         'without --speaker')
 
 
 def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
@@ -92,7 +92,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     """Decode and score; write one JSON line per example to the file object ``predictions``.
 
     ``split='validation'``: each fold's validation instructions (``rerank.validation``) instead of
-    its test map ``name``, from the corpus start heading, strict start, gold sentences, no speaker.
+    its test map ``name`` (strict start, gold sentences, no speaker; ``heading`` as for the test map).
 
     ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam
     decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation of the same task).
@@ -118,7 +118,9 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
         policy = load_policy(folder, members)
         lang = language_of(policy, folder, lang)
         if split == 'validation':
-            examples = rerank.validation(policy.meta, task)[:limit]
+            examples = [(replace(e, start=corpus.with_start_heading(e, heading).start) if task == 'multi'
+                         else corpus.with_start_heading(e, heading), words)
+                        for e, words in rerank.validation(policy.meta, task)[:limit]]
         else:
             examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)

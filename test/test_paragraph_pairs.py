@@ -110,6 +110,19 @@ def test_evaluate_scores_the_validation_split_of_each_fold(tmp_path, capsys):
                 n = 3 if task == 'single' else 2
                 hits += list(pose)[:n] == list(e.goal)[:n]
         assert out['accuracy'] == hits / 12
+    for task in ('single', 'multi'):           # from another start heading: the examples start there
+        assert cli.main(['evaluate', '--models', str(tmp_path), '--map', 'l', '--task', task, '--split',
+                         'validation', '--start-heading', 'h+180', '--limit', '20',
+                         '--predictions', str(predictions), '--json']) == 0
+        assert json.loads(capsys.readouterr().out)['heading'] == 'h+180'
+        valid = rerank.validation(checkpoint.load_policy(tmp_path / 'l').meta, task)[:20]
+        turned = [corpus.with_start_heading(e, 'h+180') for e, _ in valid]
+        assert sum(t.start != e.start for t, (e, _) in zip(turned, valid)) >= 2
+        for r, t in zip([json.loads(line) for line in open(predictions)], turned, strict=True):
+            pose = t.start
+            for action in r['actions']:
+                pose, _ = corpus.world(t.map).step(pose, action)
+            assert list(pose) == r['final_pose']
     with pytest.raises(SystemExit):
         cli.main(['evaluate', '--models', str(tmp_path), '--task', 'multi', '--split', 'validation',
                   '--start', 'sentence'])

@@ -41,7 +41,7 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--split', choices=SPLITS, default='test',
                         help="score each fold's test map (default) or its validation split: single, "
                              "its validation sentences; multi, its validation paragraphs (on its "
-                             "training maps; convention start heading, strict start, gold sentences)")
+                             "training maps; strict start, gold sentences; any --start-heading)")
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES),
                         help='instruction language (default: the one the models were trained on)')
     parser.add_argument('--speaker', metavar='DIR',
