@@ -8,6 +8,10 @@ sentence's k best finished hypotheses (scores carry over). The decoder restarts 
 so two hypotheses that end a sentence on the same pose have the same future: only the better one is
 kept, and the beam holds k distinct end poses. With k = 1 this is exactly greedy.follow.
 
+Reorientation (``reorient``): a sentence whose start heading is unknown is searched from its pose
+turned to face each of the four headings, the turns free (score 0), so the search, not the corpus
+convention, decides which way the route starts; the result is the same from every start heading.
+
 Many searches run at once: the live hypotheses of all sentences are one batch per step, their
 poses rows of a ``PoseTable`` (the world simulation is a table look-up); the choice of the k best
 is made per sentence, exactly as for a sentence alone.
@@ -21,6 +25,7 @@ from law_nav.pose_table import worlds_table
 from law_nav_sim.world import ACTIONS
 
 BEAM_WORDS = WORDS // 4   # word slots searched together by ``decode`` (each sentence with k hypotheses)
+TURNS_TO_FACE = ((), ('right',), ('right', 'right'), ('left',))   # from a pose to each of the four headings
 
 
 class Hypothesis(NamedTuple):
@@ -80,6 +85,21 @@ class Search:
         return list(best.values())[:beam]
 
 
+def start_beam(world, pose, reorient=False):
+    """The hypotheses a search starts from: ``pose``, or ``pose`` turned each of the four ways.
+
+    With ``reorient`` each of the four is ``pose`` turned to face one heading, its turns taken and
+    free (score 0).
+    """
+    beam = []
+    for turns in TURNS_TO_FACE if reorient else ((),):
+        poses = [pose]
+        for turn in turns:
+            poses.append(world.step(poses[-1], turn)[0])
+        beam.append(Hypothesis(0.0, list(turns), poses))
+    return beam
+
+
 @torch.inference_mode()
 def search(policy, problems, beam=10, table=None):
     """Extend the seeds of each problem (world, seeds, tokens, max_steps) through its sentence.
@@ -128,25 +148,28 @@ def search_sentence(policy, world, seeds, tokens, beam=10, max_steps=MAX_STEPS):
     return search(policy, [(world, seeds, tokens, max_steps)], beam)[0]
 
 
-def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None):
+def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None, reorient=None):
     """Beam-search many instructions (world, start pose, sentences) at once; return (actions, poses) each.
 
     Exactly what searching each example alone gives: the best of ``finals``.
     """
-    return [(b[0].actions, b[0].poses) for b in finals(policy, examples, beam, max_steps, words, done)]
+    return [(b[0].actions, b[0].poses) for b in finals(policy, examples, beam, max_steps, words, done,
+                                                       reorient)]
 
 
-def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None):
+def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None, reorient=None):
     """Each example's final beam: up to ``beam`` hypotheses, best first, one per end pose.
 
-    Each hypothesis knows where its sentences start (``Hypothesis.segments``). Sentence k of every
-    example is searched from the beam sentence k - 1 left, sentences of similar length in one
-    ``search``; ``done(n)`` is called after each group of n sentences.
+    Each hypothesis knows where its sentences start (``Hypothesis.segments``; the free turns of a
+    reoriented start come before the first sentence). Sentence k of every example is searched from
+    the beam sentence k - 1 left, sentences of similar length in one ``search``; ``done(n)`` is
+    called after each group of n sentences. ``reorient``: one flag per example (``start_beam``).
     """
     if not examples:
         return []
     table = worlds_table(examples)
-    beams = [[Hypothesis(0.0, [], [pose])] for _, pose, _ in examples]
+    reorient = reorient or [False] * len(examples)
+    beams = [start_beam(world, pose, turn) for (world, pose, _), turn in zip(examples, reorient)]
     for k, todo in by_length(policy.vocab, examples, words):
         seeds = [[h._replace(starts=h.starts + (len(h.actions),)) for h in beams[i]] for i in todo]
         found = search(policy, [(examples[i][0], h, examples[i][2][k], max_steps)

@@ -12,6 +12,8 @@ test map is decoded by the models that never saw it, and scores are size-weighte
           paragraph's own text with the planner's splitter instead of the corpus's sentences.
 --start-heading: every paragraph and 701 sentences start with an unknown heading; they start at
 h - 90 for the first known heading h (the corpus convention) or at h, h + 90, h + 180 ('all': each).
+--reorient (beam): search those (unknown) or all instructions from their pose turned to face each of
+the four headings, the turns free, so that the search, not the convention, picks the way to start.
 --split validation scores the validation set of each fold instead of its test map: single, the
 fold's validation sentences minus copies of training sentences; multi, the paragraphs of the fold's
 validation split (all on its training maps), strict start, gold sentences (``rerank.validation``).
@@ -30,7 +32,7 @@ from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, spea
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
-from law_nav.folds import examples_of, fold_folder
+from law_nav.folds import examples_of, fold_folder, reorient_flags
 from law_nav.model_files import ModelError
 
 SPLITS = ('test', 'validation')   # what a fold is scored on: its test map, or its validation split
@@ -44,31 +46,36 @@ def language_of(policy, folder, lang=None):
     return policy.lang
 
 
-def decode_all(policy, examples, decode='greedy', beam=10, done=None):
+def decode_all(policy, examples, decode='greedy', beam=10, done=None, reorient=None):
     """Decode (world, start pose, sentences) examples, all at once; return (actions, poses) each.
 
-    ``done(n)`` is called as each group of n sentences is decoded (a progress bar).
+    ``done(n)`` is called as each group of n sentences is decoded (a progress bar). ``reorient``:
+    one flag per example, beam search only (``beam_search.start_beam``).
     """
     if decode == 'beam':
-        return beam_search.decode(policy, examples, beam, done=done)
+        return beam_search.decode(policy, examples, beam, done=done, reorient=reorient)
+    if any(reorient or ()):
+        raise ModelError('reorientation (--reorient) needs --decode beam')
     return greedy.decode(policy, examples, done=done)
 
 
-def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, done):
+def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, done, reorient='off',
+             flags=None):
     """Beam-decode instructions and choose by follower and speaker (``law_nav.rerank``).
 
     ``speakers``: the folder of map ``name``'s speaker (or of per-map folders); ``weight`` 'auto'
     picks (weight, norm) on the validation sentences of the follower's fold. Return (decoded,
     {weight, norm, the beam's own accuracy on ``goals`` (weight 0), and with 'auto' the
-    validation sweep and its size}).
+    validation sweep and its size}). ``reorient``/``flags``: the test run's reorientation, and its
+    flag per example.
     """
     *spoken, meta = speaker.load(fold_folder(speakers, name, speaker.FILES))
     rerank.same_fold(policy.meta, meta)
     choice = {}
     if weight == 'auto':
-        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, task, beam)
+        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, task, beam, reorient=reorient)
         choice = {'validation': table, 'validation_n': n}
-    scored = rerank.score(policy, spoken, examples, beam, done)
+    scored = rerank.score(policy, spoken, examples, beam, done, flags)
     beam_only = rerank.sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
     return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm,
                                                  'beam_accuracy': beam_only, **choice}
@@ -88,7 +95,7 @@ def check_split(split, start='paragraph', heading='convention', segmentation='go
 
 def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
              predictions=None, start='paragraph', heading='convention', segmentation='gold',
-             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum', split='test'):
+             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum', split='test', reorient='off'):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
 
     ``split='validation'``: each fold's validation instructions (``rerank.validation``) instead of
@@ -97,6 +104,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam
     decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation of the same task).
 
+    ``reorient`` (beam): search these examples from all four headings (``folds.reorient_flags``).
+
     ``heading='all'`` runs the four start headings and returns their summaries under 'headings'
     with their mean; the other keys then describe the convention run. ``lang`` None evaluates in the
     language the models were trained on (the first fold's; the other folds must share it).
@@ -104,7 +113,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     check_split(split, start, heading, segmentation, speakers)
     if heading == 'all':
         runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
-                            segmentation, lang, speakers, speaker_weight, speaker_norm, split)
+                            segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient)
                 for h in corpus.START_HEADINGS}
         keys = ('accuracy', 'unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
@@ -126,12 +135,14 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
         sentences = sum(len(s) for _, s in examples)
         with progress.bar(desc=f'{name} {task} {decode}', total=sentences, unit='sentence') as shown:
             todo = [(corpus.world(e.map), e.start, s) for e, s in examples]
+            flags = reorient_flags(examples, reorient)
             if speakers is None:
-                followed = decode_all(policy, todo, decode, beam, shown.update)
+                followed = decode_all(policy, todo, decode, beam, shown.update, flags)
             else:
                 goals = [e.goal for e, _ in examples]
                 followed, chosen[name] = reranked(policy, speakers, name, task, todo, goals, beam,
-                                                  speaker_weight, speaker_norm, shown.update)
+                                                  speaker_weight, speaker_norm, shown.update, reorient,
+                                                  flags)
         for (e, sentences), (actions, poses) in zip(examples, followed):
             scored = metrics.result(task, e.id, e.map, e.goal, poses[-1], e, sentences[0], lang)
             results.append({**scored, 'map': name})          # the fold (its test map)
@@ -143,7 +154,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     return {**metrics.summarize(results), 'task': task, 'decode': decode,
             'beam': beam if decode == 'beam' else 1, 'members': members, 'models': str(models),
             'start': start if task == 'multi' else None, 'heading': heading, 'lang': lang,
-            'segmentation': segmentation if task == 'multi' else None, 'split': split, 'seconds': seconds,
+            'segmentation': segmentation if task == 'multi' else None, 'split': split, 'reorient': reorient,
+            'seconds': seconds,
             **({'speaker': {'speakers': str(speakers), 'maps': chosen}} if speakers is not None else {})}
 
 

@@ -22,6 +22,7 @@ PROTOCOLS = ('vdev', 'vtest', 'default')
 STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
 SEGMENTATIONS = ('gold', 'planner')   # a paragraph's sentences: the corpus's, or the planner's splitter
 HEADINGS = tuple(corpus.START_HEADINGS) + ('all',)
+REORIENTS = ('off', 'unknown', 'all')  # which beam searches start facing all four ways (reorient_flags)
 FOLD_FILE = 'fold.json'   # what a fold was trained from, beside its log: kept when the models are not
 
 
@@ -100,6 +101,17 @@ def without_copies_of(valid, train):
 def with_mirror_images(examples):
     """The examples followed by their mirror images (``corpus.mirror``) whose paths are legal."""
     return list(examples) + [m for m in map(corpus.mirror, examples) if m.actions is not None]
+
+
+def reorient_flags(examples, reorient='off'):
+    """One flag per (corpus example, sentences): whether it is searched from all four headings.
+
+    'unknown': the examples whose corpus start heading is unknown (every paragraph, 701 sentences),
+    'all': every example, 'off': none (``beam_search.start_beam``).
+    """
+    if reorient not in REORIENTS:
+        raise ValueError(f'unknown reorientation {reorient!r}; use one of {REORIENTS}')
+    return [reorient == 'all' or (reorient == 'unknown' and corpus.unknown_start(e)) for e, _ in examples]
 
 
 def examples_of(task, name, start='paragraph', heading='convention', segmentation='gold', lang='en'):

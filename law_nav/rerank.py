@@ -26,13 +26,14 @@ class Scored(NamedTuple):
     words: int              # the instruction's words and one end token per sentence
 
 
-def score(policy, spoken, examples, beam=10, done=None):
+def score(policy, spoken, examples, beam=10, done=None, reorient=None):
     """The final beams of ``examples`` (world, start pose, sentences), scored.
 
     ``spoken`` is (speaker, vocabulary) from ``speaker.load``. A paragraph's speaker score is the
     sum over its sentences of log P(sentence | the part of the route the beam followed it on).
+    ``reorient``: one flag per example (``beam_search.start_beam``).
     """
-    beams = beam_search.finals(policy, examples, beam, done=done)
+    beams = beam_search.finals(policy, examples, beam, done=done, reorient=reorient)
     table = worlds_table(examples)
     routes, sentences = [], []
     for (world, _, words), hypotheses in zip(examples, beams):
@@ -99,9 +100,12 @@ def same_fold(follower_meta, speaker_meta):
                          f'{fold(follower_meta)} (protocol, held-out map, seed, language)')
 
 
-def validation_sweep(policy, spoken, task='single', beam=10, done=None):
-    """``sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n)."""
+def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient='off'):
+    """``sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n).
+
+    ``reorient`` as the test run's (``folds.reorient_flags``).
+    """
     valid = validation(policy.meta, task)
     scored = score(policy, spoken, [(corpus.world(e.map), e.start, words) for e, words in valid], beam,
-                   done)
+                   done, folds.reorient_flags(valid, reorient))
     return (*sweep(scored, [e.goal for e, _ in valid], task), len(valid))

@@ -1,9 +1,11 @@
 """Decoders: beam width 1 equals greedy, walls are never entered, batched greedy equals greedy.follow."""
+import pytest
 import torch
 from conftest import needs_corpus
 
-from law_nav import beam_search, corpus, greedy
+from law_nav import beam_search, corpus, evaluate, greedy
 from law_nav.model import LAW, Config
+from law_nav.model_files import ModelError
 from law_nav.policy import Policy, Vocabulary
 
 SENTENCES = [['go', 'forward', 'twice'], ['turn', 'left'], ['walk', 'to', 'the', 'chair', 'and', 'stop']]
@@ -82,3 +84,34 @@ def test_bench_loop_policy_decodes_like_the_batched_ensemble():
     start = next(e.start for e in corpus.load_single() if e.map == 'grid')
     assert greedy.follow(LoopPolicy(p), world, start, SENTENCES, max_steps=6) == \
         greedy.follow(p, world, start, SENTENCES, max_steps=6)
+
+
+@needs_corpus
+def test_a_reoriented_search_ends_alike_from_every_start_heading():
+    p, world = policy(members=2, seed=3), corpus.world('l')
+    unknown = [e for e in corpus.load_single() if corpus.unknown_start(e) and e.map == 'l'][:6]
+    for e in unknown:
+        ends, firsts = set(), set()
+        for heading in corpus.START_HEADINGS:
+            start = corpus.with_start_heading(e, heading).start
+            (best, *_), = beam_search.finals(p, [(world, start, SENTENCES[:2])], beam=4, max_steps=6,
+                                             reorient=[True])
+            pose = start
+            for action, after in zip(best.actions, best.poses[1:]):
+                pose, _ = world.step(pose, action)
+                assert pose == after
+            turns = best.actions[:best.starts[0]]
+            assert list(turns) in [list(t) for t in beam_search.TURNS_TO_FACE]     # the free turns first
+            ends.add(best.poses[-1])
+            firsts.add(best.segments()[0][1][0])                              # where sentence 1 begins
+        assert len(ends) == 1 and len(firsts) == 1
+        plain = beam_search.decode(p, [(world, e.start, SENTENCES[:2])], beam=4, max_steps=6)
+        assert beam_search.decode(p, [(world, e.start, SENTENCES[:2])], beam=4, max_steps=6,
+                                  reorient=[False]) == plain
+
+
+@needs_corpus
+def test_reorientation_needs_the_beam():
+    with pytest.raises(ModelError, match='needs --decode beam'):
+        evaluate.decode_all(policy(), [(corpus.world('l'), corpus.load_single()[0].start, SENTENCES[:1])],
+                            'greedy', reorient=[True])

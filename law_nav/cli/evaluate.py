@@ -9,7 +9,7 @@ from law_nav import corpus, rerank
 from law_nav import evaluate as library
 from law_nav.corpus import MAPS
 from law_nav.evaluate import SPLITS, check_split, evaluate, weight
-from law_nav.folds import HEADINGS, SEGMENTATIONS, STARTS
+from law_nav.folds import HEADINGS, REORIENTS, SEGMENTATIONS, STARTS
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError
@@ -35,6 +35,10 @@ def main(argv=None, prog='law-nav evaluate'):
     parser.add_argument('--start-heading', choices=HEADINGS, default='convention',
                         help='unknown-heading starts: h - 90 (the corpus convention, default), h, '
                              'h + 90, h + 180 for the first known heading h, or all four')
+    parser.add_argument('--reorient', choices=REORIENTS, default='off',
+                        help='beam: search the instructions whose start heading is unknown (unknown) or '
+                             'every instruction (all) from the start pose turned each of the four ways, '
+                             'the turns free; the result is then the same from every start heading')
     parser.add_argument('--segmentation', choices=SEGMENTATIONS, default='gold',
                         help="multi: the corpus's sentences (default) or the planner's splitter on the "
                              "paragraph's own text")
@@ -67,7 +71,8 @@ def main(argv=None, prog='law-nav evaluate'):
     try:
         report = evaluate(args.models, args.task, args.decode, args.beam, args.map or MAPS, args.limit,
                           args.members, out, args.start, args.start_heading, args.segmentation, args.lang,
-                          args.speaker, args.speaker_weight, args.speaker_norm, args.split)
+                          args.speaker, args.speaker_weight, args.speaker_norm, args.split,
+                          args.reorient)
     except (ModelError, WorldError) as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
