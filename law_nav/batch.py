@@ -27,9 +27,9 @@ class Data:
     def __init__(self, examples, vocab, table):
         """Pad every example; gold actions are -1 past the end (and everywhere if the path is illegal)."""
         ids = [vocab.ids(e.tokens) for e in examples]
-        N, T = max(map(len, ids)), max(len(e.path) for e in examples)
+        T = max(len(e.path) for e in examples)
         self.examples = list(examples)
-        self.tokens = torch.tensor([i + [0] * (N - len(i)) for i in ids])
+        self.tokens = vocab.tensor(ids)                  # (D, N), or (D, N, 1 + G) with n-grams
         self.lengths = torch.tensor([len(i) for i in ids])
         self.rows = torch.tensor([[table.index(e.map, p) for p in e.path] + [0] * (T - len(e.path))
                                   for e in examples])
@@ -64,14 +64,17 @@ class Data:
         """Gather examples ``index`` (M, B), trimmed to the longest; word dropout replaces ids by <unk>.
 
         Member m's word dropout draws from ``generators[m]``, as many numbers whatever the others do.
+        With n-gram ids (M, B, N, 1 + G) it replaces only the word id: the n-grams stay.
         """
         lengths = self.lengths[index]
-        tokens = self.tokens[index][..., :int(lengths.max())]
+        tokens = self.tokens[index][:, :, :int(lengths.max())]
         if unk_rate:
             u = torch.stack([torch.rand(index.shape[1], self.tokens.shape[1], generator=g)
                              for g in generators])
-            drop = u[..., :tokens.shape[-1]] < unk_rate
-            tokens = torch.where(drop & (tokens > 0), torch.ones_like(tokens), tokens)
+            words = tokens if tokens.dim() == 3 else tokens[..., 0]
+            drop = u[..., :tokens.shape[2]] < unk_rate
+            words = torch.where(drop & (words > 0), torch.ones_like(words), words)
+            tokens = words if tokens.dim() == 3 else torch.cat([words[..., None], tokens[..., 1:]], -1)
         targets = self.targets[index]
         T = int((targets >= 0).sum(-1).max())
         return tokens, lengths, self.rows[index][..., :T], targets[..., :T]

@@ -86,8 +86,10 @@ def check_member(blob):
         config = Config(**config)
     except (TypeError, ValueError) as e:
         raise ModelError(f'malformed config ({e})') from None
-    check_sizes(config, ('vocab_size', 'emb', 'hidden', 'features'),
-                config.vocab_size * config.emb + 16 * config.hidden * (config.emb + 2 * config.hidden))
+    sizes = ('vocab_size', 'emb', 'hidden', 'features') + (('buckets',) if config.buckets else ())
+    check_sizes(config, sizes,
+                (config.vocab_size + config.buckets) * config.emb
+                + 16 * config.hidden * (config.emb + 2 * config.hidden))
     if config.features != NUM_FEATURES:
         raise ModelError(f'the model reads {config.features} world features; law_nav has {NUM_FEATURES}')
     words = check_vocab(words, config.vocab_size)
@@ -185,7 +187,7 @@ def load_policy(folder, members=None):
     langs = {lang_of(m[3]) for m in members}
     if len(langs) > 1:
         raise ModelError(f'{folder}: members differ in instruction language ({", ".join(sorted(langs))})')
-    return Policy(model, Vocabulary(words), langs.pop(), members[0][3])
+    return Policy(model, Vocabulary(words, config.buckets), langs.pop(), members[0][3])
 
 
 def folder_lang(folder):

@@ -148,6 +148,7 @@ def greedy_rows(model, table, data, max_steps=MAX_STEPS, words=WORDS):
     for index in map(torch.tensor, groups + [group]):
         N = int(data.lengths[index].max())
         with torch.inference_mode():
-            memory = model.encode(data.tokens[index, :N].expand(M, -1, -1), data.lengths[index].expand(M, -1))
+            tokens = data.tokens[index, :N]
+            memory = model.encode(tokens.expand(M, *tokens.shape), data.lengths[index].expand(M, -1))
         final[:, index] = walk(model, table, memory, data.start[index], max_steps, ensemble=False)[1]
     return final

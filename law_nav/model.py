@@ -28,6 +28,8 @@ class Config:
     encoder: str = 'bi'             # bi | uni | none (embeddings straight to the aligner)
     init: str = 'zero'              # decoder s_0: zero | encoder (tanh of a map of mean_j h_j)
     head: str = 'paper'             # q_t: paper (eq. 10d) | view (+ each direction's view scored)
+    words: str = 'embedding'        # x_j: embedding (E w_j) | chargram (+ mean of its n-grams' rows)
+    buckets: int = 0                # hash buckets of the character n-grams (chargram only)
 
     def __post_init__(self):
         """Reject switches the model does not know."""
@@ -39,6 +41,11 @@ class Config:
             raise ValueError(f'unknown decoder init {self.init!r}')
         if self.head not in ('paper', 'view'):
             raise ValueError(f'unknown action head {self.head!r}')
+        if self.words not in ('embedding', 'chargram'):
+            raise ValueError(f'unknown word vectors {self.words!r}')
+        if (self.words == 'chargram') != (self.buckets != 0):
+            raise ValueError(f'words {self.words!r} with {self.buckets!r} n-gram buckets (chargram '
+                             'needs buckets > 0, embedding none)')
 
     @property
     def annotation(self):
@@ -183,20 +190,35 @@ class LAW(Members):
             turn = torch.zeros(4, len(ACTIONS))                                # forward, left, right,
             turn[0, 0] = turn[1, 1] = turn[2, 2] = 1.0                         # behind -> actions
             self.A = nn.Parameter(turn.expand(M, 4, len(ACTIONS)).clone())
+        if c.words == 'chargram':   # n-gram rows E_g, drawn last: the other weights as without them
+            self.grams = nn.Parameter(torch.randn(M, c.buckets, c.emb) * 0.1)
         self.drop = nn.Dropout(c.dropout)
 
     def dropout(self, x, noise=None):
         """Dropout: the module's own (in training), or ``x * noise`` for a mask the trainer drew."""
         return self.drop(x) if noise is None else x * noise
 
+    def word_vectors(self, tokens):
+        """x_j (M, B, N, emb) of word ids (M, B, N), or of [word id, n-gram ids] (M, B, N, 1 + G).
+
+        n-gram id g in 1..buckets is row g - 1 of ``grams``; 0 pads (``policy.Vocabulary.tensor``).
+        """
+        members = torch.arange(tokens.shape[0])[:, None, None]
+        if tokens.dim() == 3:
+            return self.embed[members, tokens]                                # x_j = E w_j
+        grams, real = (tokens[..., 1:] - 1).clamp(min=0), (tokens[..., 1:] > 0)[..., None]
+        rows = (self.grams[members[..., None], grams] * real).sum(-2) / real.sum(-2).clamp(min=1)
+        return self.embed[members, tokens[..., 0]] + rows   # x_j = E w_j + mean_{g in G(w_j)} E_g g
+
     def encode(self, tokens, lengths, noise=None):
         """Encode word ids (M, B, N) with true lengths (M, B) into the aligner's Memory.
 
+        With ``words='chargram'`` the ids are (M, B, N, 1 + G): each word's id and its n-grams'.
         ``noise`` (M, B, N, emb) is a dropout mask for the word embeddings (``Noise.words``).
         """
-        M, B, N = tokens.shape
+        M, B, N = tokens.shape[:3]
         mask = torch.arange(N, device=tokens.device) < lengths[..., None]
-        x = self.dropout(self.embed[torch.arange(M)[:, None, None], tokens], noise)   # x_j: (M, B, N, emb)
+        x = self.dropout(self.word_vectors(tokens), noise)                   # x_j: (M, B, N, emb)
         if self.config.encoder == 'none':
             h = x
         else:

@@ -10,28 +10,72 @@ from law_nav_sim.world import ACTIONS
 MAX_STEPS = 50   # per sentence; ends runaway hypotheses
 WORDS = 1024     # word slots (sentences x their longest) decoded together by ``decode``
 UNK, PAD = '<unk>', '<pad>'
+GRAMS = (3, 4, 5)   # the character n-gram lengths of ``<word>`` (``--words chargram``)
+
+
+def fnv1a(data):
+    """The 32-bit FNV-1a hash of ``data`` (bytes): fastText's n-gram hash, the same in every process."""
+    h = 2166136261
+    for byte in data:
+        h = ((h ^ byte) * 16777619) & 0xFFFFFFFF
+    return h
+
+
+def char_ngrams(word, buckets):
+    """Bucket ids 1..buckets of the character n-grams of ``<word>``, n in GRAMS (fastText-style).
+
+    An n-gram's id is 1 + ``fnv1a`` of its UTF-8 bytes modulo ``buckets`` (Python's ``hash`` of a
+    string differs from process to process); 0 is left for padding.
+    """
+    text = f'<{word}>'
+    return [1 + fnv1a(text[i:i + n].encode()) % buckets for n in GRAMS for i in range(len(text) - n + 1)]
 
 
 class Vocabulary:
-    """Word ids from the training maps only; unseen words map to ``<unk>``."""
+    """Word ids from the training maps only; unseen words map to ``<unk>``.
 
-    def __init__(self, words):
+    With ``buckets`` > 0 (``--words chargram``) each token is [word id, its n-gram ids ...]
+    (``char_ngrams``): an unseen word still reaches the model as its character n-grams.
+    """
+
+    def __init__(self, words, buckets=0):
         """``words`` are the known words in id order; ids 0 and 1 are <pad> and <unk>."""
         self.words = [PAD, UNK] + [w for w in words if w not in (PAD, UNK)]
         self.index = {w: i for i, w in enumerate(self.words)}
+        self.buckets, self._grams = buckets, {}
 
     @classmethod
-    def build(cls, sentences, min_count=1):
+    def build(cls, sentences, min_count=1, buckets=0):
         """Collect every word seen at least ``min_count`` times, in first-seen order."""
         counts = {}
         for tokens in sentences:
             for t in tokens:
                 counts[t] = counts.get(t, 0) + 1
-        return cls([w for w, n in counts.items() if n >= min_count])
+        return cls([w for w, n in counts.items() if n >= min_count], buckets)
 
     def ids(self, tokens):
-        """Map tokens to ids; an empty sentence becomes a single <unk>."""
-        return [self.index.get(t, 1) for t in tokens] or [1]
+        """Map tokens to ids; an empty sentence becomes a single <unk>.
+
+        With n-gram buckets, each token's id is the list [word id, n-gram ids ...] (``char_ngrams``).
+        """
+        ids = [self.index.get(t, 1) for t in tokens] or [1]
+        if not self.buckets:
+            return ids
+        return [[i, *self.grams(t)] for i, t in zip(ids, tokens)] if tokens else [[1]]
+
+    def grams(self, word):
+        """The n-gram ids of ``word`` (remembered)."""
+        if word not in self._grams:
+            self._grams[word] = char_ngrams(word, self.buckets)
+        return self._grams[word]
+
+    def tensor(self, ids):
+        """Pad the ``ids`` of sentences with 0: (B, N) word ids, or (B, N, 1 + G) with n-gram ids."""
+        N = max(map(len, ids))
+        if not self.buckets:
+            return torch.tensor([i + [0] * (N - len(i)) for i in ids])
+        G = max(len(w) for i in ids for w in i)
+        return torch.tensor([[w + [0] * (G - len(w)) for w in i] + [[0] * G] * (N - len(i)) for i in ids])
 
     def __len__(self):
         """Number of ids, padding and unknown included."""
@@ -55,20 +99,26 @@ class Policy:
         ``lang`` is the instruction language it was trained on ('en' or 'zh', ``corpus.LANGUAGES``);
         ``meta`` is what the model files say about its training (protocol, held-out map, ...).
         """
+        if vocab.buckets != getattr(model.config, 'buckets', 0):
+            raise ValueError(f'the vocabulary has {vocab.buckets} n-gram buckets, the model '
+                             f'{model.config.buckets}')
         self.model, self.vocab, self.lang = model.eval(), vocab, lang
         self.meta = dict(meta or {})
         self.step_seconds = None   # a list: every ``step`` appends how long it took (benchmarks)
 
     @torch.inference_mode()
     def memory(self, tokens, lengths):
-        """Encode word ids (B, N) of true lengths (B,) for all members: the Memory (M, B, N)."""
+        """Encode word ids (B, N) of true lengths (B,) for all members: the Memory (M, B, N).
+
+        With n-gram ids the ids are (B, N, 1 + G) (``Vocabulary.tensor``).
+        """
         M, B = self.model.members, len(tokens)
-        return self.model.project(self.model.encode(tokens.expand(M, B, -1), lengths.expand(M, B)))
+        return self.model.project(self.model.encode(tokens.expand(M, *tokens.shape), lengths.expand(M, B)))
 
     def encode(self, tokens):
         """Encode one tokenised sentence for all members at once."""
-        ids = torch.tensor(self.vocab.ids(tokens))
-        return Sentence(list(tokens), self.memory(ids[None], torch.tensor([len(ids)])))
+        ids = self.vocab.tensor([self.vocab.ids(tokens)])
+        return Sentence(list(tokens), self.memory(ids, torch.tensor([ids.shape[1]])))
 
     def start(self, sentence, batch=1):
         """Return the decoder state at the first step of ``sentence`` (``batch`` hypotheses)."""
@@ -137,10 +187,9 @@ def best_action(probs, blocked):
 
 
 def padded(vocab, sentences):
-    """Word ids (B, N), padded with 0, and lengths (B,) of tokenised ``sentences``."""
+    """Word ids (B, N) (``Vocabulary.tensor``), padded with 0, and lengths (B,) of tokenised ``sentences``."""
     ids = [vocab.ids(tokens) for tokens in sentences]
-    N = max(map(len, ids))
-    return torch.tensor([i + [0] * (N - len(i)) for i in ids]), torch.tensor([len(i) for i in ids])
+    return vocab.tensor(ids), torch.tensor([len(i) for i in ids])
 
 
 def by_length(vocab, examples, words):

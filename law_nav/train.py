@@ -72,7 +72,7 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
     """
     ids = range(first, first + members)
     gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in ids]
-    vocab = Vocabulary.build(e.tokens for e in train_set)
+    vocab = Vocabulary.build((e.tokens for e in train_set), buckets=config.get('buckets', 0))
     config = Config(**{**config, 'vocab_size': len(vocab)})
     if start is not None and (start[0] != config or start[1] != vocab.words[2:]):
         raise ValueError('--init-from: the members were trained with another config or vocabulary '
@@ -99,7 +99,7 @@ def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3,
         shown = progress_bar.bar(batches, f'epoch {epoch}', unit='batch') if progress else batches
         for s, index in enumerate(shown):
             tokens, lengths, rows, targets = data.batch(index, unk_rate, gens)
-            noise = data.noise(config, gens, batch, tokens.shape[-1], rows.shape[-1]) \
+            noise = data.noise(config, gens, batch, tokens.shape[2], rows.shape[-1]) \
                 if config.dropout else None
             losses = loss_per_member(model, table, tokens, lengths, rows, targets, loss_per, noise)
             loss = losses.sum()
@@ -187,6 +187,12 @@ def options(prog='law-nav train'):
     parser.add_argument('--head', default='paper', choices=('paper', 'view'),
                         help='action scores: the paper\'s deep output, or also one shared scorer '
                              'of the forward, left, right and behind views (turn to what is named)')
+    parser.add_argument('--words', choices=('embedding', 'chargram'), default='embedding',
+                        help='word vectors: a learnt embedding per training word (unseen words are '
+                             '<unk>), or that plus the mean of hashed character 3..5-gram vectors '
+                             'of <word>, so that a misspelling gets a vector from its characters')
+    parser.add_argument('--buckets', type=int, default=8192,
+                        help='hash buckets of the character n-grams (--words chargram only)')
     parser.add_argument('--start-headings', choices=('convention', 'all'), default='convention',
                         help='unknown-heading sentences (train and validation) from the corpus '
                              'convention h - 90 only, or from all four start headings')

@@ -6,7 +6,7 @@ from pathlib import Path
 import torch
 
 from law_nav import augment
-from law_nav.checkpoint import save_member
+from law_nav.checkpoint import MAX_SIZE, save_member
 from law_nav.folds import (
     FOLD_FILE,
     fold_data,
@@ -24,6 +24,8 @@ def main(argv=None, prog='law-nav train'):
     args = parser.parse_args(argv)
     if args.protocol != 'default' and args.held_out is None:
         parser.error(f'--held-out is required for --protocol {args.protocol}')
+    if not 0 < args.buckets <= MAX_SIZE:
+        parser.error(f'--buckets must be in 1..{MAX_SIZE}, not {args.buckets}')
     torch.set_num_threads(args.threads)
     train_set, valid_set = fold_data(args.protocol, args.held_out, args.seed, lang=args.lang)
     if args.limit:
@@ -42,7 +44,8 @@ def main(argv=None, prog='law-nav train'):
     train_set += synthetic
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
-              'head': args.head}
+              'head': args.head, 'words': args.words,
+              'buckets': args.buckets if args.words == 'chargram' else 0}
     first, last = args.member_range or (0, args.members)
     start = members_of(args.init_from, first, last) if args.init_from else None
     out = Path(args.out)
