@@ -114,6 +114,7 @@ def recipe_differences(models, ablation, name):
         return {}
     skip = {k for k, _ in ablation.switches} | {'members', 'threads'}
     theirs = mine['options']
-    return {k: theirs.get(k) for k in sorted(set(theirs) | set(full))
-            if k not in skip and theirs.get(k) != full.get(k)}
+    default = {a.dest: a.default for a in train.options()._actions}   # an option newer than a record
+    return {k: theirs.get(k, default.get(k)) for k in sorted(set(theirs) | set(full))
+            if k not in skip and theirs.get(k, default.get(k)) != full.get(k, default.get(k))}
 

@@ -13,7 +13,7 @@ import pytest
 import torch
 from conftest import REPO, needs_corpus
 
-from law_nav import beam_search, cli, greedy
+from law_nav import ablations, beam_search, cli, greedy
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import FORMAT, load_member, load_policy, save_member
 from law_nav.corpus import tokenize
@@ -99,6 +99,21 @@ def test_a_checkpoint_from_before_the_option_loads_and_decodes_as_before(tmp_pat
     # unseen words are all <unk>: two misspellings read the same
     assert torch.equal(policy.encode(['go', 'halway']).memory.values,
                        policy.encode(['go', 'qzxjvk']).memory.values)
+
+
+def test_an_option_newer_than_a_fold_record_is_no_recipe_difference(tmp_path):
+    """A fold trained before --words existed has no 'words' in its options: that is the default."""
+    old = {'protocol': 'vdev', 'held_out': 'l', 'members': 10, 'dropout': 0.5}
+    (tmp_path / 'vdev' / 'l').mkdir(parents=True)
+    (tmp_path / 'vdev' / 'l' / 'fold.json').write_text(json.dumps({'options': old, 'members': []}))
+    ablation = ablations.ABLATIONS[1]
+    mine = ablations.folder(tmp_path, ablation) / 'l'
+    mine.mkdir(parents=True)
+    new = {**old, **dict(ablation.switches), 'members': 4, 'words': 'embedding', 'buckets': 8192}
+    (mine / 'fold.json').write_text(json.dumps({'options': new, 'members': []}))
+    assert ablations.recipe_differences(tmp_path, ablation, 'l') == {}
+    (mine / 'fold.json').write_text(json.dumps({'options': {**new, 'words': 'chargram'}, 'members': []}))
+    assert ablations.recipe_differences(tmp_path, ablation, 'l') == {'words': 'chargram'}
 
 
 def test_a_policy_refuses_a_vocabulary_without_the_models_buckets():
