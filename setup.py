@@ -39,7 +39,7 @@ def model_files():
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=['law_nav', 'law_nav.cli', 'law_nav.ros', 'law_nav_sim'],
+    packages=['law_nav', 'law_nav.cli', 'law_nav.planner', 'law_nav.report', 'law_nav.ros', 'law_nav_sim'],
     package_data={'law_nav_sim': ['worlds/*.xml', 'worlds/*.md']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),

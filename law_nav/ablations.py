@@ -4,13 +4,13 @@ Each ablation is the vDev protocol with one switch of ``law-nav train`` changed;
 ``<models>/ablations/<key>/<map>``. Their checkpoints need not ship (``.gitignore`` keeps them out);
 ``train.jsonl`` and ``fold.json`` do, and ``law-nav report`` evaluates the ablations whose
 checkpoints are present and otherwise keeps the numbers of its previous run. The training command
-of a fold is the full model's fold (``<models>/vdev/<map>``) as it was trained, the switch changed.
+of a fold is the full model's fold (``<models>/vdev/<map>``) as it was trained, the switch changed
+(``report.render.train_command``).
 """
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from law_nav import train
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
 from law_nav.folds import FOLD_FILE
@@ -71,19 +71,6 @@ def recipe(models, name):
     """The options the full model's fold ``name`` was trained with (None if it is not there)."""
     record = fold_record(Path(models) / 'vdev' / name)
     return None if record is None else dict(record['options'])
-
-
-def command(models, ablation, name, members=None):
-    """The ``law-nav train`` command for fold ``name`` of ``ablation``.
-
-    It is the full model's recipe with the ablation's switches (and ``members`` if given).
-    """
-    options = recipe(models, name) or {'protocol': 'vdev', 'held_out': name}
-    options.update(dict(ablation.switches))
-    if members:
-        options['members'] = members
-    out = folder(models, ablation) / name
-    return 'law-nav train ' + ' '.join(flags(train.options(), options, out))
 
 
 def flags(parser, options, out):

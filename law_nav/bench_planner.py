@@ -28,7 +28,6 @@ from rclpy.parameter import Parameter
 from law_nav import corpus, greedy, progress
 from law_nav.checkpoint import folder_lang, load_policy
 from law_nav.ros.planner_client import planner_client
-from law_nav.ros.planner_node import PlannerNode, warm
 from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, isolate, sim_params
 from law_nav.timing import percentiles, reference_step
 
@@ -137,14 +136,18 @@ def start_up_costs(model):
     t0 = time.perf_counter()
     policy = load_policy(model)
     loaded = time.perf_counter()
-    warm(policy)
+    greedy.warm(policy)
     return {'planner_imports_s': import_seconds(PLANNER, ('torch', 'rclpy', 'rclpy.node')),
             'sim_imports_s': import_seconds(SIM, ('rclpy', 'numpy', 'geometry_msgs.msg')),
             'model_load_s': loaded - t0, 'warm_up_s': time.perf_counter() - loaded}
 
 
-def bench(model, world, n, seed, instructions=0, startup=STARTUP):
-    """Run the benchmark; return the report dict."""
+def bench(planner_node, model, world, n, seed, instructions=0, startup=STARTUP):
+    """Run the benchmark; return the report dict.
+
+    ``planner_node`` is the node class run in this process (``law_nav.ros.planner_node.PlannerNode``):
+    the verb passes it in, so that this module stays below the node in the import graph.
+    """
     sample = examples(world, n, seed, folder_lang(model))   # sentences in the model's language
     isolate()
     load = [os.getloadavg()[0]]
@@ -152,7 +155,7 @@ def bench(model, world, n, seed, instructions=0, startup=STARTUP):
     sim = Child('sim', SIM, sim_params(world, sample[0].start))
     context = Context()
     rclpy.init(context=context)
-    node = PlannerNode(context=context, parameter_overrides=[Parameter('model', value=str(model))])
+    node = planner_node(context=context, parameter_overrides=[Parameter('model', value=str(model))])
     node.get_logger().set_level(LoggingSeverity.WARN)   # no line per instruction
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

@@ -4,47 +4,28 @@ A file holds a plain dict {format, config, vocab, state, meta} and is read with
 ``torch.load(..., weights_only=True)``: nothing is unpickled beyond tensors and builtins.
 Each weight matrix W (members, rows, cols) is stored as int8 q with one fp16 scale per column,
 W ~ q * absmax_col(W) / 127 (half the size of fp16: 70 members fit in 40 MB); small tensors
-(biases) stay fp16. ``int8=False`` stores everything in fp16.
+(biases) stay fp16 (``law_nav.weights``). ``int8=False`` stores everything in fp16.
 ``meta['lang']`` is the instruction language the member was trained on (``law_nav.corpus.LANGUAGES``);
 files from before it was stored are English.
 """
 import json
 import shutil
+import sys
 from functools import lru_cache
 from pathlib import Path
-
-import torch
 
 from law_nav.features import NUM_FEATURES
 from law_nav.model import LAW, Config
 from law_nav.model_files import ModelError, lang_of, member_files, model_folder
 from law_nav.policy import PAD, UNK, Policy, Vocabulary
+from law_nav.weights import check_sizes, check_vocab, check_weights, read_blob, save_file
 
 FORMAT = 'law_nav/member-2'
-SMALL = 1024   # tensors with fewer elements are kept in fp16
-
-
-def quantize(w):
-    """Return {'int8': q, 'scale': s} with w ~ q * s, one scale per column (the last dim)."""
-    scale = (w.abs().amax(-2, keepdim=True) / 127).clamp_min(1e-12)
-    return {'int8': torch.round(w / scale).to(torch.int8), 'scale': scale.half()}
-
-
-def dequantize(v):
-    """Invert ``quantize`` (or widen an fp16 tensor) to float32."""
-    return v['int8'].float() * v['scale'].float() if isinstance(v, dict) else v.float()
 
 
 def save_member(path, model, m, vocab, meta=None, int8=True):
     """Write member ``m`` of ``model`` to ``path``."""
-    state = {k: quantize(v) if int8 and v.numel() >= SMALL else v.half()
-             for k, v in model.member_state(m).items()}
-    torch.save({'format': FORMAT, 'config': model.config.to_dict(), 'vocab': vocab.words[2:],
-                'state': state, 'meta': dict(meta or {})}, path)
-
-
-MAX_SIZE = 100_000             # largest vocabulary, embedding or hidden size a file may declare
-MAX_WEIGHTS = 50_000_000       # weights one member may have (the shipped ones: about 0.5 million)
+    save_file(path, FORMAT, model, m, vocab, meta, int8)
 
 
 def load_member(path):
@@ -59,19 +40,6 @@ def load_member(path):
         return check_member(blob)
     except ModelError as e:
         raise ModelError(f'{path}: {e}') from None
-
-
-def read_blob(path, fmt):
-    """The dict in file ``path`` (``torch.load(..., weights_only=True)``), whose format is ``fmt``."""
-    try:
-        blob = torch.load(path, map_location='cpu', weights_only=True)
-    except FileNotFoundError:
-        raise ModelError(f'model file not found: {path}') from None
-    except Exception as e:   # truncated zip, pickle of another kind, random bytes
-        raise ModelError(f'{path}: not a law_nav model file ({unreadable(e)})') from None
-    if not isinstance(blob, dict) or blob.get('format') != fmt:
-        raise ModelError(f'{path}: not a law_nav model file (expected format {fmt})')
-    return blob
 
 
 def check_member(blob):
@@ -92,76 +60,15 @@ def check_member(blob):
                 + 16 * config.hidden * (config.emb + 2 * config.hidden))
     if config.features != NUM_FEATURES:
         raise ModelError(f'the model reads {config.features} world features; law_nav has {NUM_FEATURES}')
-    words = check_vocab(words, config.vocab_size)
+    words = check_vocab(words, config.vocab_size, (PAD, UNK))
     expected = expected_shapes(tuple(config.to_dict().items()))
     return config, words, check_weights(blob['state'], expected), meta
-
-
-def check_sizes(config, names, rough):
-    """ModelError unless each size ``names`` of ``config`` is in 1..MAX_SIZE, ``rough`` <= MAX_WEIGHTS.
-
-    ``rough`` is about how many weights one member of that config has.
-    """
-    for name in names:
-        value = getattr(config, name)
-        if isinstance(value, bool) or not isinstance(value, int) or not 0 < value <= MAX_SIZE:
-            raise ModelError(f'malformed config: {name} must be an integer in 1..{MAX_SIZE}, not {value!r}')
-    if rough > MAX_WEIGHTS:
-        raise ModelError(f'malformed config: sizes for about {rough} weights per member (at most '
-                         f'{MAX_WEIGHTS})')
-
-
-def check_vocab(words, vocab_size):
-    """``words`` if they are ``vocab_size - 2`` distinct strings besides PAD and UNK, else ModelError."""
-    if not isinstance(words, list) or not all(isinstance(w, str) for w in words):
-        raise ModelError('malformed vocabulary: it must be a list of words')
-    if len(words) != vocab_size - 2 or len(set(words)) != len(words) or {PAD, UNK} & set(words):
-        raise ModelError(f'the vocabulary has {len(words)} words ({len(set(words))} distinct), '
-                         f'the config vocab_size {vocab_size} needs {vocab_size - 2} '
-                         f'distinct words besides {PAD} and {UNK}')
-    return words
 
 
 @lru_cache(maxsize=8)
 def expected_shapes(config_items):
     """{weight name: shape} of one member of a model with this config (its sizes are bounded)."""
     return {k: v.shape for k, v in LAW(Config(**dict(config_items)), 1).state_dict().items()}
-
-
-def check_weights(stored, expected):
-    """The float32 weights of ``stored``, checked against ``expected`` {name: shape}."""
-    if not isinstance(stored, dict) or set(stored) != set(expected):
-        keys = set(stored) if isinstance(stored, dict) else set()
-        raise ModelError(f'malformed weights: missing {sorted(set(expected) - keys)[:3]}, '
-                         f'unexpected {sorted(map(str, keys - set(expected)))[:3]}')
-    state = {}
-    for k, v in stored.items():
-        try:
-            w = dequantize(v)
-        except (KeyError, AttributeError, TypeError, RuntimeError) as e:
-            raise ModelError(f'malformed weights: {k} ({type(e).__name__}: {e})') from None
-        if w.shape != expected[k]:
-            raise ModelError(f'malformed weights: {k} has shape {tuple(w.shape)}, the config '
-                             f'needs {tuple(expected[k])}')
-        if not torch.isfinite(w.sum()):   # one pass: a NaN or infinity makes the sum one
-            raise ModelError(f'malformed weights: {k} is not finite (NaN, infinity or overflowing)')
-        state[k] = w
-    return state
-
-
-def unreadable(error):
-    """Why ``torch.load(..., weights_only=True)`` failed, in a few words.
-
-    Never torch's advice to load the file without ``weights_only``: a law_nav model never needs it.
-    """
-    text = str(error)
-    if 'Unsupported global' in text or 'allowed global' in text:
-        return 'it holds Python objects other than tensors and plain data, which are never loaded'
-    if 'WeightsUnpickler' in text or 'load key' in text or 'magic number' in text:
-        return 'not a torch checkpoint'
-    if 'zip archive' in text or 'central directory' in text:
-        return 'not a torch checkpoint, or a truncated one'
-    return f'unreadable: {type(error).__name__}'
 
 
 def check_models(folder):
@@ -193,6 +100,13 @@ def load_policy(folder, members=None):
 def folder_lang(folder):
     """The instruction language of the first ``member-*.pt`` in ``folder`` (ModelError if none)."""
     return lang_of(load_member(member_files(folder)[0])[3])
+
+
+def check_folders(folders):
+    """``check_models`` of each folder; return the language of the first (``folder_lang``)."""
+    for folder in folders:
+        check_models(folder)
+    return folder_lang(folders[0])
 
 
 SLICE_OPTIONS = ('member_range', 'members', 'threads')   # options slices of one ensemble may differ in
@@ -247,3 +161,12 @@ def merge_logs(path, logs):
                                   'valid_accuracy': sum(acc) / len(acc), 'valid_accuracy_members': acc,
                                   'seconds': max(r['seconds'] for r in records), 'slices': len(records)})
                       + '\n')
+
+
+if __name__ == '__main__':
+    # python -m law_nav.checkpoint DIR...: ``check_folders`` for a process that never imports torch
+    # (``record.checked_language``); one JSON line, {"lang": ...} or {"error": the ModelError}.
+    try:
+        print(json.dumps({'lang': check_folders(sys.argv[1:])}))
+    except ModelError as e:
+        print(json.dumps({'error': str(e)}))

@@ -34,6 +34,7 @@ from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
 from law_nav.folds import examples_of, fold_folder, reorient_flags
 from law_nav.model_files import ModelError
+from law_nav.pose_table import worlds_table
 
 SPLITS = ('test', 'validation')   # what a fold is scored on: its test map, or its validation split
 
@@ -59,6 +60,38 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None, reorient=N
     return greedy.decode(policy, examples, done=done)
 
 
+def scored_beams(policy, spoken, examples, beam=10, done=None, reorient=None):
+    """The final beams of ``examples`` (world, start pose, sentences), scored.
+
+    ``spoken`` is (speaker, vocabulary) from ``speaker.load``. A paragraph's speaker score is the
+    sum over its sentences of log P(sentence | the part of the route the beam followed it on).
+    ``reorient``: one flag per example (``beam_search.start_beam``).
+    """
+    beams = beam_search.finals(policy, examples, beam, done=done, reorient=reorient)
+    table = worlds_table(examples)
+    routes, sentences = [], []
+    for (world, _, words), hypotheses in zip(examples, beams):
+        for h in hypotheses:
+            routes += [([table.index(world, p) for p in poses], actions + ['stop'])
+                       for actions, poses in h.segments()]
+            sentences += words
+    logp = iter(speaker.route_logp(*spoken, table.features, routes, sentences))
+    return [rerank.Scored(b, [h.score for h in b], [sum(next(logp) for _ in words) for _ in b],
+                          sum(len(spoken[1].ids(t)) + 1 for t in words))
+            for (*_, words), b in zip(examples, beams)]
+
+
+def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient='off'):
+    """``rerank.sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n).
+
+    ``reorient`` as the test run's (``folds.reorient_flags``).
+    """
+    valid = rerank.validation(policy.meta, task)
+    scored = scored_beams(policy, spoken, [(corpus.world(e.map), e.start, words) for e, words in valid],
+                          beam, done, reorient_flags(valid, reorient))
+    return (*rerank.sweep(scored, [e.goal for e, _ in valid], task), len(valid))
+
+
 def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, done, reorient='off',
              flags=None):
     """Beam-decode instructions and choose by follower and speaker (``law_nav.rerank``).
@@ -73,9 +106,9 @@ def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, 
     rerank.same_fold(policy.meta, meta)
     choice = {}
     if weight == 'auto':
-        table, (weight, norm), n = rerank.validation_sweep(policy, spoken, task, beam, reorient=reorient)
+        table, (weight, norm), n = validation_sweep(policy, spoken, task, beam, reorient=reorient)
         choice = {'validation': table, 'validation_n': n}
-    scored = rerank.score(policy, spoken, examples, beam, done, flags)
+    scored = scored_beams(policy, spoken, examples, beam, done, flags)
     beam_only = rerank.sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
     return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm,
                                                  'beam_accuracy': beam_only, **choice}

@@ -114,6 +114,16 @@ def reorient_flags(examples, reorient='off'):
     return [reorient == 'all' or (reorient == 'unknown' and corpus.unknown_start(e)) for e, _ in examples]
 
 
+def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False):
+    """The follower's fold (``fold_data``): (train, validation minus copies of train sentences).
+
+    ``limit`` keeps the first N of each part; ``mirror`` adds the training sentences' mirror images.
+    """
+    train_set, valid_set = (part[:limit] for part in fold_data(protocol, held_out, seed, lang=lang))
+    valid_set = without_copies_of(valid_set, train_set)
+    return (with_mirror_images(train_set) if mirror else train_set), valid_set
+
+
 def examples_of(task, name, start='paragraph', heading='convention', segmentation='gold', lang='en'):
     """The single sentences or paragraphs of map ``name``, each with its list of token lists.
 

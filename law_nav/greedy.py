@@ -18,8 +18,9 @@ from law_nav.policy import (
     without_walls,
 )
 from law_nav.pose_table import worlds_table
+from law_nav_sim.interface import DEFAULT_START
 from law_nav_sim.observation import observe
-from law_nav_sim.world import ACTIONS
+from law_nav_sim.world import ACTIONS, Pose, load_world
 
 COMPACT = 0.75   # a batch is compacted once at most this fraction of its columns still walks
 STOP = ACTIONS.index('stop')
@@ -152,3 +153,8 @@ def greedy_rows(model, table, data, max_steps=MAX_STEPS, words=WORDS):
             memory = model.encode(tokens.expand(M, *tokens.shape), data.lengths[index].expand(M, -1))
         final[:, index] = walk(model, table, memory, data.start[index], max_steps, ensemble=False)[1]
     return final
+
+
+def warm(policy):
+    """Take one decision on the demo world's start view, so that no instruction pays for the first."""
+    SentenceFollower(policy, ['go'], 1).decide(observe(load_world('demo'), Pose(*DEFAULT_START)))

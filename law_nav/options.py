@@ -4,6 +4,21 @@ import argparse
 NOT_SHOWN = (None, False, argparse.SUPPRESS)   # defaults that mean "off" or "see the help"
 
 
+def models_and_task(parser):
+    """Add --models (per-map model folders) and --task (single or multi): evaluate and record."""
+    parser.add_argument('--models', required=True, help='folder of per-map model folders')
+    parser.add_argument('--task', choices=('single', 'multi'), default='single',
+                        help='single sentences or whole paragraphs')
+
+
+def parse_fold_args(parser, argv):
+    """Parse ``argv`` of a command that takes a fold: --held-out is required but for --protocol default."""
+    args = parser.parse_args(argv)
+    if args.protocol != 'default' and args.held_out is None:
+        parser.error(f'--held-out is required for --protocol {args.protocol}')
+    return args
+
+
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Keep the description's line breaks; end an option's help with its default.
 

@@ -13,6 +13,7 @@ instruction that times out, the open storage file is finished and the run says w
 """
 import json
 import signal
+import subprocess
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -22,9 +23,9 @@ from std_msgs.msg import String
 
 from law_nav import corpus, folds, progress, score, wire
 from law_nav.bag import BagError, BagWriter
-from law_nav.checkpoint import check_models, folder_lang
+from law_nav.model_files import ModelError
 from law_nav.ros.planner_client import PlannerClient, planner_client
-from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
+from law_nav.ros.processes import PLANNER, SIM, Child, command, isolate, sim_params
 from law_nav.ros.recorder_node import Recorder
 from law_nav_sim.client import TIMEOUT
 from law_nav_sim.episode import pose_dict
@@ -221,18 +222,35 @@ def follow_all(session, todo, config, split, tally):
         shown.set_postfix_str(f'{e.map} {e.id} {outcome["status"]}')
 
 
+def checked_language(folders):
+    """``checkpoint.check_folders`` (every folder's models load; the first one's language), in a child.
+
+    This process runs no model, so it never imports torch: the files are read by ``python -m
+    law_nav.checkpoint``. ModelError says what is wrong (the first folder's problem first).
+    """
+    done = subprocess.run(command('law_nav.checkpoint') + [str(f) for f in folders],
+                          capture_output=True, text=True)
+    try:
+        answer = json.loads(done.stdout.strip().splitlines()[-1])
+    except (IndexError, json.JSONDecodeError):
+        raise ModelError(f'checking the models failed (exit status {done.returncode}): '
+                         f'{done.stderr.strip()[-500:]}') from None
+    if 'error' in answer:
+        raise ModelError(answer['error'])
+    return answer['lang']
+
+
 def record(args):
     """Record the run; return (exit status, lines to report).
 
     The model folders are checked first (ModelError), before anything is started or written.
     """
-    for name in args.map or corpus.MAPS:
-        check_models(folds.fold_folder(args.models, name))
+    lang = checked_language([folds.fold_folder(args.models, name) for name in args.map or corpus.MAPS])
     writer = BagWriter(args.bag, args.storage)
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
               'beam': args.beam if args.decode == 'beam' else 1,
               'paragraph_start': folds.STARTS[0] if args.task == 'multi' else None,   # as examples_of
-              'lang': folder_lang(folds.fold_folder(args.models, (args.map or corpus.MAPS)[0]))}
+              'lang': lang}
     if writer.info and not args.resume:
         raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
     earlier = resumable(args.bag, config) if writer.info else set()

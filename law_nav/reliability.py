@@ -30,7 +30,7 @@ from std_msgs.msg import String
 
 from law_nav import corpus, score
 from law_nav.bag import BagError
-from law_nav.planner import BUSY_POLICIES
+from law_nav.planner.settings import BUSY_POLICIES
 from law_nav.ros.planner_client import PlannerClient, planner_client
 from law_nav.ros.processes import PLANNER, SIM, Child, isolate, sim_params
 from law_nav.wire import AUTO_ID, FINISHED

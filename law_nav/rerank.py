@@ -6,12 +6,12 @@ paragraph, the sum over its sentences, each on the part of the route the beam fo
 chosen route maximises (1 - w) f + w s, with s divided by the number of words (and end tokens) for
 ``norm='word'``. At w = 0 the choice is the beam's own. ``sweep`` scores every (w, norm) on the
 validation sentences or paragraphs of the follower's own fold (``validation``), never its test map.
+The beams are decoded and scored by ``evaluate.scored_beams`` (this module holds the choice only).
 """
 from typing import NamedTuple
 
-from law_nav import beam_search, corpus, folds, metrics, speaker
+from law_nav import corpus, folds, metrics
 from law_nav.model_files import ModelError
-from law_nav.pose_table import worlds_table
 
 WEIGHTS = tuple(round(0.1 * i, 1) for i in range(10))
 NORMS = ('sum', 'word')
@@ -24,27 +24,6 @@ class Scored(NamedTuple):
     follower: list          # f of each
     speaker: list           # s of each: the sum over the instruction's sentences
     words: int              # the instruction's words and one end token per sentence
-
-
-def score(policy, spoken, examples, beam=10, done=None, reorient=None):
-    """The final beams of ``examples`` (world, start pose, sentences), scored.
-
-    ``spoken`` is (speaker, vocabulary) from ``speaker.load``. A paragraph's speaker score is the
-    sum over its sentences of log P(sentence | the part of the route the beam followed it on).
-    ``reorient``: one flag per example (``beam_search.start_beam``).
-    """
-    beams = beam_search.finals(policy, examples, beam, done=done, reorient=reorient)
-    table = worlds_table(examples)
-    routes, sentences = [], []
-    for (world, _, words), hypotheses in zip(examples, beams):
-        for h in hypotheses:
-            routes += [([table.index(world, p) for p in poses], actions + ['stop'])
-                       for actions, poses in h.segments()]
-            sentences += words
-    logp = iter(speaker.route_logp(*spoken, table.features, routes, sentences))
-    return [Scored(b, [h.score for h in b], [sum(next(logp) for _ in words) for _ in b],
-                   sum(len(spoken[1].ids(t)) + 1 for t in words))
-            for (*_, words), b in zip(examples, beams)]
 
 
 def choose(scored, weight, norm='sum'):
@@ -85,11 +64,13 @@ def validation(meta, task='single'):
     fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
     lang = meta.get('lang', 'en')
     if task == 'single':
-        return [(e, [e.tokens]) for e in speaker.fold_sets(*fold, lang)[1]]
+        return [(e, [e.tokens]) for e in folds.fold_sets(*fold, lang)[1]]
     held = {folds.paragraph_of(e) for e in folds.fold_data(*fold, lang=lang)[1]}
     sentences = corpus.by_id('single', lang)
     return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
             if p.id in held and p.sentence_ids]
+
+
 def same_fold(follower_meta, speaker_meta):
     """ModelError unless the speaker was trained on the follower's fold (protocol, map, seed, language)."""
     def fold(meta):
@@ -98,14 +79,3 @@ def same_fold(follower_meta, speaker_meta):
     if fold(follower_meta) != fold(speaker_meta):
         raise ModelError(f'the speaker was trained on fold {fold(speaker_meta)}, the follower on '
                          f'{fold(follower_meta)} (protocol, held-out map, seed, language)')
-
-
-def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient='off'):
-    """``sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n).
-
-    ``reorient`` as the test run's (``folds.reorient_flags``).
-    """
-    valid = validation(policy.meta, task)
-    scored = score(policy, spoken, [(corpus.world(e.map), e.start, words) for e, words in valid], beam,
-                   done, folds.reorient_flags(valid, reorient))
-    return (*sweep(scored, [e.goal for e, _ in valid], task), len(valid))

@@ -4,24 +4,21 @@ For pragmatic reranking (Fried, Andreas & Klein, NAACL 2018): the follower's bea
 the speaker says how well each route explains the instruction (``law_nav.rerank``). A route step t
 is the world state y_t at the t-th pose (``law_nav.features``, 78 numbers) and the action a_t taken
 there (one-hot over ``model.ACTIONS``, the last one ``stop``). As ``law_nav.model``, every weight
-has a leading member dimension M; tensors are (M, B, ...). Trained teacher-forced on the follower's
-folds (``folds.fold_data``), NLL over the words and an end token, each member keeping its epoch of
-best validation NLL. Files ``speaker-NN.pt`` are read with ``weights_only=True``.
+has a leading member dimension M; tensors are (M, B, ...). Trained by ``law_nav.train_speaker`` on
+the follower's folds (``folds.fold_sets``). Files ``speaker-NN.pt`` are read with ``weights_only=True``
+(``law_nav.weights``).
 """
-import json
-import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from law_nav import checkpoint, folds
-from law_nav.batch import Data, Table, member_seed
+from law_nav import weights
 from law_nav.features import NUM_FEATURES
 from law_nav.model import Linear, LSTMCell, Members
-from law_nav.policy import Vocabulary
+from law_nav.model_files import ModelError, model_folder
+from law_nav.policy import PAD, UNK, Vocabulary
 from law_nav_sim.world import ACTIONS, MIRROR
 
 END = '</s>'                  # the end-of-sentence word, id 2 of a speaker vocabulary
@@ -42,16 +39,6 @@ class SpeakerConfig:
     def to_dict(self):
         """The config as a plain dict (for files)."""
         return asdict(self)
-
-
-def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False):
-    """The follower's fold (``folds.fold_data``): (train, validation minus copies of train sentences).
-
-    ``limit`` keeps the first N of each part; ``mirror`` adds the training sentences' mirror images.
-    """
-    train_set, valid_set = (part[:limit] for part in folds.fold_data(protocol, held_out, seed, lang=lang))
-    valid_set = folds.without_copies_of(valid_set, train_set)
-    return (folds.with_mirror_images(train_set) if mirror else train_set), valid_set
 
 
 def vocabulary(examples, min_count=2):
@@ -132,114 +119,42 @@ def word_logp(model, features, actions, tokens, lengths):
     return logp.gather(-1, targets.clamp(min=0)[..., None])[..., 0].mul(targets >= 0).sum(-1)
 
 
-def nll_per_member(model, table, tokens, lengths, rows, actions):
-    """Mean NLL per word (the end token included) of a batch, one value per member (M,)."""
-    return -word_logp(model, table.features[rows], actions, tokens, lengths).sum(1) / (lengths + 1).sum(1)
-
-
-def valid_nll(model, table, data, batch=64):
-    """Each member's NLL per word on all of ``data`` (M,), in eval mode."""
-    model.eval()
-    total = torch.zeros(model.members)
-    with torch.inference_mode():
-        for start in range(0, len(data), batch):
-            index = torch.arange(start, min(start + batch, len(data))).expand(model.members, -1)
-            tokens, lengths, rows, actions = data.batch(index)
-            total -= word_logp(model, table.features[rows], actions, tokens, lengths).sum(1)
-    model.train()
-    return total / (data.lengths + 1).sum()
-
-
-def fit(train_set, valid_set, config, members=2, epochs=30, batch=16, lr=1e-3, seed=0,
-          patience=3, log=None, quiet=False):
-    """Train teacher-forced; return (speaker holding each member's best epoch, vocabulary, meta).
-
-    Each member keeps the epoch of its lowest validation NLL; training ends after ``epochs`` or
-    once no member has improved for ``patience`` epochs.
-    """
-    vocab = vocabulary(train_set)
-    config = SpeakerConfig(**{**config, 'vocab_size': len(vocab)})
-    table = Table()
-    data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
-    gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in range(members)]
-    torch.manual_seed(seed)
-    model = Speaker(config, members).train()
-    opt = torch.optim.Adam(model.parameters(), lr=lr)
-    best, since = [float('inf')] * members, 0
-    best_state = {k: v.clone() for k, v in model.state_dict().items()}
-    meta = [{} for _ in range(members)]
-    for epoch in range(1, epochs + 1):
-        t0, total = time.time(), 0.0
-        batches = data.bucketed(gens, batch)
-        for index in batches:
-            tokens, lengths, rows, actions = data.batch(index)
-            opt.zero_grad()
-            loss = nll_per_member(model, table, tokens, lengths, rows, actions).sum()
-            loss.backward()
-            opt.step()
-            total += loss.item() / members
-        nll = valid_nll(model, table, valid).tolist()
-        since += 1
-        for m, v in enumerate(nll):
-            if v < best[m]:
-                best[m], since = v, 0
-                state = model.state_dict()
-                for k in best_state:
-                    best_state[k][m] = state[k][m]
-                meta[m] = {'epoch': epoch, 'valid_nll': v, 'member': m}
-        record = {'epoch': epoch, 'loss': total / len(batches), 'valid_nll_members': nll,
-                  'seconds': time.time() - t0}
-        if log is not None:
-            log.write(json.dumps(record) + '\n')
-            log.flush()
-        if not quiet:
-            print(f'epoch {epoch} loss {record["loss"]:.4f} valid nll {sum(nll) / members:.4f} '
-                  f'({record["seconds"]:.1f}s)', flush=True)
-        if since >= patience:
-            break
-    model.load_state_dict(best_state)
-    return model.eval(), vocab, meta
-
-
 def save(path, model, m, vocab, meta=None):
     """Write member ``m`` of ``model`` to ``path`` (weight matrices in int8, as follower files)."""
-    state = {k: checkpoint.quantize(v) if v.numel() >= checkpoint.SMALL else v.half()
-             for k, v in model.member_state(m).items()}
-    torch.save({'format': FORMAT, 'config': model.config.to_dict(), 'vocab': vocab.words[2:],
-                'state': state, 'meta': dict(meta or {})}, path)
+    weights.save_file(path, FORMAT, model, m, vocab, meta)
 
 
 def load_file(path):
     """Read one speaker file (untrusted, ``weights_only=True``); return (config, words, state, meta)."""
-    blob = checkpoint.read_blob(path, FORMAT)
+    blob = weights.read_blob(path, FORMAT)
     try:
         if not all(isinstance(blob.get(k), dict) for k in ('config', 'meta')):
-            raise checkpoint.ModelError('malformed speaker file: config and meta must be dicts')
+            raise ModelError('malformed speaker file: config and meta must be dicts')
         try:
             config = SpeakerConfig(**blob['config'])
         except TypeError as e:
-            raise checkpoint.ModelError(f'malformed config ({e})') from None
-        checkpoint.check_sizes(config, ('vocab_size', 'emb', 'hidden', 'features'),
+            raise ModelError(f'malformed config ({e})') from None
+        weights.check_sizes(config, ('vocab_size', 'emb', 'hidden', 'features'),
                                config.vocab_size * (config.emb + config.hidden) + 8 * config.hidden ** 2)
         if config.features != NUM_FEATURES:
-            raise checkpoint.ModelError(f'the speaker reads {config.features} world features; '
+            raise ModelError(f'the speaker reads {config.features} world features; '
                                         f'law_nav has {NUM_FEATURES}')
-        words = checkpoint.check_vocab(blob.get('vocab'), config.vocab_size)
+        words = weights.check_vocab(blob.get('vocab'), config.vocab_size, (PAD, UNK))
         expected = {k: v.shape for k, v in Speaker(config, 1).state_dict().items()}
-        return config, words, checkpoint.check_weights(blob.get('state'), expected), blob['meta']
-    except checkpoint.ModelError as e:
-        raise checkpoint.ModelError(f'{path}: {e}') from None
+        return config, words, weights.check_weights(blob.get('state'), expected), blob['meta']
+    except ModelError as e:
+        raise ModelError(f'{path}: {e}') from None
 
 
 def load(folder):
     """Every ``speaker-*.pt`` in ``folder`` as one M-member Speaker: (speaker, vocabulary, meta)."""
-    files = sorted(checkpoint.model_folder(folder).glob(FILES))
+    files = sorted(model_folder(folder).glob(FILES))
     if not files:
-        raise checkpoint.ModelError(f'no {FILES} speaker files in {folder}')
+        raise ModelError(f'no {FILES} speaker files in {folder}')
     members = [load_file(f) for f in files]
     config, words = members[0][:2]
     if any(m[0] != config or m[1] != words for m in members):
-        raise checkpoint.ModelError(f'{folder}: speaker members differ in config or vocabulary')
+        raise ModelError(f'{folder}: speaker members differ in config or vocabulary')
     return Speaker.stack(config, [m[2] for m in members]).eval(), Vocabulary(words), members[0][3]
 
 
@@ -334,12 +249,3 @@ def ensemble_logp(model, features, actions, tokens, lengths):
                  words.expand(M, -1, -1))
     mean = ensemble_mean(logp)                                                    # log mean_m P_m(w | ...)
     return mean.gather(-1, targets.clamp(min=0)[..., None])[..., 0].mul(targets >= 0).sum(-1)
-
-
-def write_fold(out, model, vocab, meta, fold):
-    """Write ``speaker-NN.pt`` files and the fold file into folder ``out``."""
-    out = Path(out)
-    for m in range(model.members):
-        save(out / f'speaker-{m:02d}.pt', model, m, vocab, {**fold, **meta[m]})
-    (out / folds.FOLD_FILE).write_text(json.dumps({**fold, 'members': meta}, indent=1) + '\n')
-

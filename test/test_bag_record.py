@@ -60,6 +60,23 @@ def wait_for_finished_file(proc, path):
         time.sleep(0.05)
 
 
+def killed_child(proc, module):
+    """SIGKILL the recording's child running ``module``: the recording exits 1; return its stderr."""
+    os.kill(child(proc.pid, module), signal.SIGKILL)
+    status, _, err = finish(proc)
+    assert status == 1, err
+    return err
+
+
+def stop_with(proc, sig):
+    """Send ``sig`` to the recording: it exits 128 + sig and says it stopped early; return stderr."""
+    proc.send_signal(sig)
+    status, _, err = finish(proc)
+    assert status == 128 + sig, err
+    assert f'stopped early (interrupted by {sig.name})' in err
+    return err
+
+
 def child(pid, module, timeout=30):
     """The pid of the child process of ``pid`` running ``python -m module``.
 
@@ -115,10 +132,7 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
     path, options, maps = tmp_path / 'single', ['--limit', '12', '--split', '3'], (HELD_OUT, 'grid')
     proc = record(models, path, *options, maps=maps)
     wait_for_finished_file(proc, path)
-    proc.send_signal(signal.SIGINT)
-    status, _, err = finish(proc)
-    assert status == 130, err
-    assert 'stopped early (interrupted by SIGINT)' in err
+    stop_with(proc, signal.SIGINT)   # exit status 130
     report, _, unfinished = score.score(path)   # readable, with every finished episode
     assert 3 <= report['n'] < 24 and len(unfinished) <= 1   # at most the one in flight
 
@@ -139,9 +153,7 @@ def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_p
                                          '--split', '1']
     proc = record(models, path, *options)
     wait_for_finished_file(proc, path)
-    os.kill(child(proc.pid, 'law_nav.ros.planner_node'), signal.SIGKILL)
-    status, _, err = finish(proc)
-    assert status == 1, err
+    err = killed_child(proc, 'law_nav.ros.planner_node')
     assert 'the planner exited with status -9' in err and 'run the same command with --resume' in err
     report, _, _ = score.score(path)
     assert 1 <= report['n'] < 5 and report['task'] == 'multi'
@@ -156,9 +168,7 @@ def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
     path = tmp_path / 'sim'
     proc = record(models, path, '--limit', '40', '--split', '2')
     wait_for_finished_file(proc, path)
-    os.kill(child(proc.pid, 'law_nav_sim.sim_node'), signal.SIGKILL)
-    status, _, err = finish(proc)
-    assert status == 1, err
+    err = killed_child(proc, 'law_nav_sim.sim_node')
     assert 'the sim exited with status -9' in err
     report, _, _ = score.score(path)
     assert 2 <= report['n'] < 40
@@ -169,10 +179,7 @@ def test_sigterm_finishes_the_open_file_and_stops_the_children(models, tmp_path)
     proc = record(models, path, '--limit', '40', '--split', '2')
     wait_for_finished_file(proc, path)
     kids = [child(proc.pid, m) for m in ('law_nav_sim.sim_node', 'law_nav.ros.planner_node')]
-    proc.send_signal(signal.SIGTERM)
-    status, _, err = finish(proc)
-    assert status == 143, err
-    assert 'stopped early (interrupted by SIGTERM)' in err
+    stop_with(proc, signal.SIGTERM)   # exit status 143
     assert not any(Path(f'/proc/{k}').exists() for k in kids)
     assert not (path / bag.PARTIAL).exists()   # the open file was finished too
     report, _, unfinished = score.score(path)

@@ -2,17 +2,10 @@
 import pytest
 import torch
 
-from law_nav.checkpoint import (
-    ModelError,
-    dequantize,
-    folder_lang,
-    load_member,
-    load_policy,
-    quantize,
-    save_member,
-)
+from law_nav.checkpoint import ModelError, folder_lang, load_member, load_policy, save_member
 from law_nav.model import LAW, Config
 from law_nav.policy import Vocabulary
+from law_nav.weights import dequantize, quantize
 
 WORDS = ['go', 'left', 'right']
 

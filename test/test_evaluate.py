@@ -3,7 +3,8 @@ import json
 
 from conftest import needs_corpus
 
-from law_nav import checkpoint, cli, corpus, folds, metrics, report
+from law_nav import checkpoint, cli, corpus, folds, metrics
+from law_nav.report import render
 from law_nav_sim.world import Pose
 
 
@@ -137,7 +138,7 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     assert cli.main(['evaluate', '--models', str(tmp_path / 'nothing'), '--json']) == 1
     md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
     readme = tmp_path / 'README.md'
-    readme.write_text(f'# x\n{report.README_START}\nold\n{report.README_END}\ntail\n')
+    readme.write_text(f'# x\n{render.README_START}\nold\n{render.README_END}\ntail\n')
     argv = ['--models', str(tmp_path), '--limit', '2', '--out', str(md), '--json-out', str(raw),
             '--readme', str(readme)]
     assert cli.main(['report', *argv]) == 0

@@ -23,7 +23,8 @@ from helpers.models import reader
 
 from law_nav import beam_search, greedy
 from law_nav.checkpoint import load_policy
-from law_nav.planner import Planner, Settings
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav_sim.episode import Episodes
 from law_nav_sim.observation import observe
 from law_nav_sim.world import Pose, load_world

@@ -22,7 +22,9 @@ from law_nav import bag, score
 from law_nav.checkpoint import load_member, load_policy
 from law_nav.features import featurize
 from law_nav.model_files import ModelError
-from law_nav.planner import Planner, Settings, parse_instruction
+from law_nav.planner.jobs import parse_instruction
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav.wire import AUTO_ID
 from law_nav_sim.episode import Episodes, observation_problem
 from law_nav_sim.world import ACTIONS, DEMO_WORLD, WorldError, load_world

@@ -1,7 +1,9 @@
 """Bad inputs get one clear message before anything starts, and paths resolve from anywhere."""
 import fractions
 import os
+import re
 import subprocess
+import sys
 
 import torch
 from conftest import REPO
@@ -65,6 +67,28 @@ def test_record_checks_its_models_before_starting_anything(tmp_path):
     assert done.returncode == 1
     assert done.stderr == f'law-nav record: model folder {tmp_path / "nowhere"} does not exist\n'
     assert not (tmp_path / 'bag').exists() and '--resume' not in done.stderr + done.stdout
+
+
+def test_record_reads_a_corrupt_model_in_a_child_and_says_so_before_starting_anything(tmp_path):
+    (tmp_path / 'models' / 'grid').mkdir(parents=True)
+    (tmp_path / 'models' / 'grid' / 'member-00.pt').write_bytes(b'\x80\x04 not a model' * 10)
+    done = law_nav('record', '--models', str(tmp_path / 'models'), '--map', 'grid', '--bag',
+                   str(tmp_path / 'bag'))
+    assert done.returncode == 1
+    assert done.stderr.startswith(f'law-nav record: {tmp_path / "models" / "grid" / "member-00.pt"}: '
+                                  'not a law_nav model file (')
+    assert done.stderr.count('\n') == 1 and not (tmp_path / 'bag').exists()
+
+
+def test_demo_and_record_run_no_model_and_never_import_torch():
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO),
+                                                                   os.environ.get('PYTHONPATH')])))
+    for verb in ('demo', 'record'):
+        done = subprocess.run([sys.executable, '-X', 'importtime', '-m', 'law_nav.cli', verb, '--help'],
+                              capture_output=True, text=True, timeout=300, cwd=REPO, env=env)
+        assert done.returncode == 0 and 'usage' in done.stdout
+        assert 'law_nav.cli' in done.stderr   # -X importtime did list the imports
+        assert not [line for line in done.stderr.splitlines() if re.search(r'\btorch\b', line)], verb
 
 
 def test_score_of_a_bag_without_episodes_fails(tmp_path):

@@ -7,9 +7,10 @@ from conftest import REPO
 
 PACKAGES = ('law_nav', 'law_nav_sim')
 # The longest chain of intra-project imports, in modules, law_nav_sim's counted one by one (issue
-# #10: it was 13 when verbs imported verbs; the target is 7). Left above 7: a verb (law_nav.cli.*)
-# over report/bench -> evaluate -> rerank -> speaker -> checkpoint -> policy -> features -> world.
-MAX_DEPTH = 9
+# #10: it was 13 when verbs imported verbs). At 7 a verb sits on a library module that sits on
+# evaluate, train or the planner's worker, e.g. cli.report -> report -> evaluate -> speaker -> model
+# -> features -> law_nav_sim.world: a new import on such a path must go down, not up.
+MAX_DEPTH = 7
 
 
 def modules(root=REPO):

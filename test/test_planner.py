@@ -9,7 +9,9 @@ from helpers.models import HELD_OUT, held_out_model, held_out_sample, walker
 from law_nav import beam_search, corpus, greedy
 from law_nav.checkpoint import load_policy
 from law_nav.model_files import training_maps
-from law_nav.planner import Planner, Settings, parse_instruction
+from law_nav.planner.jobs import parse_instruction
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav.policy import MAX_STEPS
 from law_nav_sim.episode import Episodes
 from law_nav_sim.world import DEMO_WORLD, Pose

@@ -8,7 +8,8 @@ from helpers.models import walker
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from law_nav.planner import Job, Settings, outcome
+from law_nav.planner.jobs import Job, outcome
+from law_nav.planner.settings import Settings
 
 DOCS = REPO / 'msg_docs'
 INFRASTRUCTURE = ('/rosout', '/parameter_events', '/planner/')   # every node has these

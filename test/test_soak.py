@@ -9,7 +9,7 @@ from helpers.models import HELD_OUT
 
 from law_nav import reliability
 from law_nav.cli import COMMANDS, soak
-from law_nav.planner import parse_instruction
+from law_nav.planner.jobs import parse_instruction
 
 MODELS = REPO / 'models' / 'vdev'     # shipped: <map> never saw that map
 MODEL = str(MODELS / HELD_OUT)

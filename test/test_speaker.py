@@ -98,7 +98,7 @@ def test_the_speaker_score_is_a_proper_log_probability_of_the_sentence(trained):
 def test_weight_zero_is_the_beam_and_weight_one_the_speakers_best(trained):
     policy, (model, vocab, _) = load_policy(trained[0]), speaker.load(trained[1])
     examples, _ = sentences(20)
-    scored = rerank.score(policy, (model, vocab), examples, beam=4)
+    scored = evaluate.scored_beams(policy, (model, vocab), examples, beam=4)
     assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=4)
     assert rerank.chosen(scored, 0.0, 'word') == beam_search.decode(policy, examples, beam=4)
     assert any(len(s.hypotheses) > 1 for s in scored)
@@ -193,7 +193,7 @@ def test_multi_reranking_scores_each_sentence_on_its_part_and_weight_zero_is_the
     follower, spoken = trained
     policy, (model, vocab, _) = load_policy(follower), speaker.load(spoken)
     examples, _ = paragraphs()
-    scored = rerank.score(policy, (model, vocab), examples, beam=3)
+    scored = evaluate.scored_beams(policy, (model, vocab), examples, beam=3)
     assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=3)
     table = worlds_table(examples)
     (world, _, words), s = examples[0], scored[0]

@@ -12,7 +12,7 @@ import torch
 from law_nav import augment
 from law_nav.corpus import MAPS
 from law_nav.folds import PROTOCOLS
-from law_nav.options import HelpFormatter
+from law_nav.options import HelpFormatter, parse_fold_args
 
 
 def main(argv=None, prog='law-nav augment'):
@@ -30,9 +30,7 @@ def main(argv=None, prog='law-nav augment'):
                         help='also sample routes on the mirror images of the training maps')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--out', required=True, help='the JSON-lines file to write')
-    args = parser.parse_args(argv)
-    if args.protocol != 'default' and args.held_out is None:
-        parser.error(f'--held-out is required for --protocol {args.protocol}')
+    args = parse_fold_args(parser, argv)
     if args.count < 1:
         parser.error('--count must be at least 1')
     torch.set_num_threads(args.threads)

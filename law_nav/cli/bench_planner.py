@@ -9,7 +9,7 @@ import torch
 from law_nav import bench_planner as library
 from law_nav.bench_planner import bench
 from law_nav.options import HelpFormatter
-from law_nav.ros.planner_node import default_model
+from law_nav.ros.planner_node import PlannerNode, default_model
 from law_nav.ros.processes import STARTUP
 from law_nav_sim.world import CORPUS_WORLDS
 
@@ -35,7 +35,8 @@ def main(argv=None, prog='law-nav bench-planner'):
                                       '(other keys kept, e.g. docs/bench.json; default: none)')
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    report = bench(args.model, args.world, args.n, args.seed, args.processes, args.startup_timeout)
+    report = bench(PlannerNode, args.model, args.world, args.n, args.seed, args.processes,
+                   args.startup_timeout)
     report['date'] = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     if args.out:
         path = Path(args.out)

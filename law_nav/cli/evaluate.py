@@ -11,7 +11,7 @@ from law_nav.corpus import MAPS
 from law_nav.evaluate import SPLITS, check_split, evaluate, weight
 from law_nav.folds import HEADINGS, REORIENTS, SEGMENTATIONS, STARTS
 from law_nav.model_files import ModelError
-from law_nav.options import HelpFormatter
+from law_nav.options import HelpFormatter, models_and_task
 from law_nav_sim.world import WorldError
 
 
@@ -19,9 +19,7 @@ def main(argv=None, prog='law-nav evaluate'):
     """Print the scores (one JSON object with --json)."""
     parser = argparse.ArgumentParser(prog=prog, description=library.__doc__,
                                      formatter_class=HelpFormatter)
-    parser.add_argument('--models', required=True, help='folder of per-map model folders')
-    parser.add_argument('--task', choices=('single', 'multi'), default='single',
-                        help='single sentences or whole paragraphs')
+    models_and_task(parser)
     parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='decoding')
     parser.add_argument('--beam', type=int, default=10, help='beam width (--decode beam)')
     parser.add_argument('--map', choices=MAPS, action='append',

@@ -6,7 +6,7 @@ from law_nav import corpus
 from law_nav import record as library
 from law_nav.bag import BagError
 from law_nav.model_files import ModelError
-from law_nav.options import HelpFormatter
+from law_nav.options import HelpFormatter, models_and_task
 from law_nav.record import record
 from law_nav_sim.world import WorldError
 
@@ -15,9 +15,7 @@ def main(argv=None, prog='law-nav record'):
     """Record and report; exit 0 if every example finished, 130 on Ctrl-C, 143 on SIGTERM, else 1."""
     parser = argparse.ArgumentParser(prog=prog, description=library.__doc__,
                                      formatter_class=HelpFormatter)
-    parser.add_argument('--models', required=True, help='folder of per-map model folders')
-    parser.add_argument('--task', choices=('single', 'multi'), default='single',
-                        help='single sentences or whole paragraphs')
+    models_and_task(parser)
     parser.add_argument('--map', choices=corpus.MAPS, action='append',
                         help='only this test map (repeatable; default: all three)')
     parser.add_argument('--limit', type=int, help='only the first N examples of each map (default: all)')

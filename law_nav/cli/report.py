@@ -1,4 +1,4 @@
-"""``law-nav report``: the options; the work is ``law_nav.report``."""
+"""``law-nav report``: the options; the work is ``law_nav.report`` (measure, then render)."""
 import argparse
 import json
 import os
@@ -10,7 +10,9 @@ from law_nav import pictures
 from law_nav import report as library
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
-from law_nav.report import PROTOCOLS, measure, measure_ablations, render, update_readme
+from law_nav.report.measure import measure, measure_ablations
+from law_nav.report.render import render, update_readme
+from law_nav.report.runs import PROTOCOLS
 
 
 def main(argv=None, prog='law-nav report'):

@@ -6,7 +6,7 @@ from pathlib import Path
 import torch
 
 from law_nav import augment
-from law_nav.checkpoint import MAX_SIZE, save_member
+from law_nav.checkpoint import save_member
 from law_nav.folds import (
     FOLD_FILE,
     fold_data,
@@ -15,15 +15,15 @@ from law_nav.folds import (
     with_start_headings,
     without_copies_of,
 )
+from law_nav.options import parse_fold_args
 from law_nav.train import members_of, options, train
+from law_nav.weights import MAX_SIZE
 
 
 def main(argv=None, prog='law-nav train'):
     """Train one fold; write ``member-NN.pt`` files, ``train.jsonl`` and ``fold.json`` into --out."""
     parser = options(prog)
-    args = parser.parse_args(argv)
-    if args.protocol != 'default' and args.held_out is None:
-        parser.error(f'--held-out is required for --protocol {args.protocol}')
+    args = parse_fold_args(parser, argv)
     if not 0 < args.buckets <= MAX_SIZE:
         parser.error(f'--buckets must be in 1..{MAX_SIZE}, not {args.buckets}')
     torch.set_num_threads(args.threads)

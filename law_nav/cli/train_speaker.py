@@ -13,10 +13,10 @@ from pathlib import Path
 
 import torch
 
-from law_nav import corpus, speaker
+from law_nav import corpus, speaker, train_speaker
 from law_nav.corpus import MAPS
-from law_nav.folds import PROTOCOLS
-from law_nav.options import HelpFormatter
+from law_nav.folds import PROTOCOLS, fold_sets
+from law_nav.options import HelpFormatter, parse_fold_args
 
 
 def main(argv=None, prog='law-nav train-speaker'):
@@ -42,25 +42,23 @@ def main(argv=None, prog='law-nav train-speaker'):
     parser.add_argument('--limit', type=int, help='only the first N train/validation examples (default: all)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--quiet', action='store_true', help='no line per epoch')
-    args = parser.parse_args(argv)
-    if args.protocol != 'default' and args.held_out is None:
-        parser.error(f'--held-out is required for --protocol {args.protocol}')
+    args = parse_fold_args(parser, argv)
     torch.set_num_threads(args.threads)
-    train_set, valid_set = speaker.fold_sets(args.protocol, args.held_out, args.seed, args.lang,
-                                             args.limit, args.mirror)
+    train_set, valid_set = fold_sets(args.protocol, args.held_out, args.seed, args.lang,
+                                     args.limit, args.mirror)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob(speaker.FILES):
         old.unlink()
     t0 = time.time()
     with open(out / 'train.jsonl', 'w') as log:
-        model, vocab, meta = speaker.fit(
+        model, vocab, meta = train_speaker.fit(
             train_set, valid_set, {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout},
             args.members, args.epochs, args.batch, args.lr, args.seed, args.patience, log, args.quiet)
     fold = {'protocol': args.protocol, 'held_out': args.held_out, 'lang': args.lang,
             'train': len(train_set), 'validation': len(valid_set), 'train_seconds': time.time() - t0,
             'options': {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}}
-    speaker.write_fold(out, model, vocab, meta, fold)
+    train_speaker.write_fold(out, model, vocab, meta, fold)
     print(json.dumps({k: fold[k] for k in ('protocol', 'held_out', 'train', 'validation', 'train_seconds')}
                      | {'epochs': [m['epoch'] for m in meta], 'valid_nll': [m['valid_nll'] for m in meta]}))
     return 0

@@ -1,7 +1,7 @@
 """The planner node (``ros2 run law_nav planner``): instructions in, actions out, one outcome each.
 
 Topics and parameters are documented in ``msg_docs/``. The node is a thin adapter: the logic
-(lock-step protocol, decoding, busy policy) is in ``law_nav.planner.Planner``.
+(lock-step protocol, decoding, busy policy) is in ``law_nav.planner.worker.Planner``.
 
 It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms the model,
 ``activate`` starts serving ``/instruction``, ``deactivate`` stops (instructions in flight end
@@ -25,13 +25,14 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from std_msgs.msg import String
 
 from law_nav.checkpoint import load_policy
-from law_nav.greedy import SentenceFollower
+from law_nav.greedy import warm
 from law_nav.model_files import ModelError, package_folders, training_maps
-from law_nav.planner import Planner, Settings, count
+from law_nav.planner.jobs import count
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav_sim import rviz
 from law_nav_sim.interface import (
     ACTION,
-    DEFAULT_START,
     DIAGNOSTICS,
     DIAGNOSTICS_PERIOD,
     EVERY_OBSERVATION,
@@ -43,8 +44,6 @@ from law_nav_sim.interface import (
     subscription,
 )
 from law_nav_sim.node_main import run_node
-from law_nav_sim.observation import observe
-from law_nav_sim.world import Pose, load_world
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
@@ -67,11 +66,6 @@ def parameters():
     """{name: (default, description)} of every planner parameter."""
     return {'model': (default_model(), MODEL_ABOUT), 'threads': THREADS, 'autostart': AUTOSTART,
             **Settings.descriptions()}
-
-
-def warm(policy):
-    """Take one decision on the demo world's start view, so that no instruction pays for the first."""
-    SentenceFollower(policy, ['go'], 1).decide(observe(load_world('demo'), Pose(*DEFAULT_START)))
 
 
 class StepTimer:

@@ -1,7 +1,8 @@
 """The planner's logic without ROS: a Planner wired to the real sim bookkeeping (Episodes) in this process."""
 import queue
 
-from law_nav.planner import Planner, Settings
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav_sim.episode import Episodes
 
 

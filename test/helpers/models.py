@@ -19,24 +19,45 @@ WORDS = ['go', 'forward', 'turn', 'left', 'right', 'walk', 'to', 'the', 'lamp', 
 HELD_OUT = 'l'     # the map the closed-loop tests decode: no model used on it was trained on it
 
 
+def zeroed(config, members):
+    """A LAW model of ``members`` members with every weight zero (the hand-set ones come after)."""
+    model = LAW(config, members)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+    return model
+
+
+def save_members(folder, model, vocab):
+    """Write every member of ``model`` into ``folder`` (fp16, no int8 rounding); return the folder."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for m in range(model.members):
+        save_member(folder / f'member-{m:02d}.pt', model, m, vocab, int8=False)
+    return folder
+
+
+def made_once(save, name):
+    """A function returning the model folder ``save`` writes, made once per test process."""
+    @lru_cache(maxsize=None)
+    def made():
+        return save(Path(tempfile.mkdtemp(prefix=f'law_nav_{name}_')))
+    made.__doc__ = f'A {name} model folder, made once per test process.'
+    return made
+
+
 def save_walker(folder, members=2):
     """A real LAW checkpoint whose weights walk forward until blocked, then stop.
 
     All weights are zero except the output bias (forward 20, stop 10) and one feature path that
     adds 30 to stop when forward is blocked: greedy and beam search both walk to the wall.
     """
-    model = LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    model = zeroed(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
     with torch.no_grad():
-        for p in model.parameters():
-            p.zero_()
         model.L0.bias[..., ACTIONS.index('forward')] = 20.0
         model.L0.bias[..., ACTIONS.index('stop')] = 10.0
         model.E.weight[:, BLOCKED, 0] = 30.0
         model.L0.weight[:, 0, ACTIONS.index('stop')] = 1.0
-    folder.mkdir(parents=True, exist_ok=True)
-    for m in range(members):
-        save_member(folder / f'member-{m:02d}.pt', model, m, Vocabulary(WORDS), int8=False)
-    return folder
+    return save_members(folder, model, Vocabulary(WORDS))
 
 
 def save_wanderer(folder, members=2):
@@ -44,28 +65,17 @@ def save_wanderer(folder, members=2):
 
     Output bias forward 20, right 10, nothing else: every sentence runs to max_steps.
     """
-    model = LAW(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    model = zeroed(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
     with torch.no_grad():
-        for p in model.parameters():
-            p.zero_()
         model.L0.bias[..., ACTIONS.index('forward')] = 20.0
         model.L0.bias[..., ACTIONS.index('right')] = 10.0
-    folder.mkdir(parents=True, exist_ok=True)
-    for m in range(members):
-        save_member(folder / f'member-{m:02d}.pt', model, m, Vocabulary(WORDS), int8=False)
-    return folder
+    return save_members(folder, model, Vocabulary(WORDS))
 
 
-@lru_cache(maxsize=None)
-def wanderer():
-    """A wanderer model folder, made once per test process."""
-    return save_wanderer(Path(tempfile.mkdtemp(prefix='law_nav_wanderer_')))
+wanderer = made_once(save_wanderer, 'wanderer')
 
 
-@lru_cache(maxsize=None)
-def walker():
-    """A walker model folder, made once per test process."""
-    return save_walker(Path(tempfile.mkdtemp(prefix='law_nav_walker_')))
+walker = made_once(save_walker, 'walker')
 
 
 @lru_cache(maxsize=None)
@@ -117,11 +127,9 @@ def save_reader(folder, members=2):
     so "go forward" walks to a wall and stops, "turn left" turns left while facing a wall, and a
     sentence without those words stops at once.
     """
-    model = LAW(Config(vocab_size=len(READER_WORDS) + 2, emb=4, hidden=4), members)
+    model = zeroed(Config(vocab_size=len(READER_WORDS) + 2, emb=4, hidden=4), members)
     vocab = Vocabulary(READER_WORDS)
     with torch.no_grad():
-        for p in model.parameters():
-            p.zero_()
         for word, dim in MEANING.items():
             model.embed[:, vocab.index[word], dim] = 1.0
         for dim, action in enumerate((FORWARD, LEFT, RIGHT)):
@@ -132,16 +140,10 @@ def save_reader(folder, members=2):
         for action in (LEFT, RIGHT):
             model.E.bias[..., action] = -5.0
             model.E.weight[:, BLOCKED, action] = 5.0
-    folder.mkdir(parents=True, exist_ok=True)
-    for m in range(members):
-        save_member(folder / f'member-{m:02d}.pt', model, m, vocab, int8=False)
-    return folder
+    return save_members(folder, model, vocab)
 
 
-@lru_cache(maxsize=None)
-def reader():
-    """A reader model folder, made once per test process."""
-    return save_reader(Path(tempfile.mkdtemp(prefix='law_nav_reader_')))
+reader = made_once(save_reader, 'reader')
 
 
 def held_out_sample(examples, n, seed=4):

@@ -1,0 +1,54 @@
+"""The planner's settings: how it decodes and schedules (each one a parameter of the planner node)."""
+from dataclasses import dataclass, field, fields
+
+from law_nav.policy import MAX_STEPS
+
+DECODERS = ('greedy', 'beam')
+BUSY_POLICIES = ('queue', 'preempt', 'reject')
+
+
+def setting(default, about):
+    """A Settings field with its description (the node turns each field into a ROS parameter)."""
+    return field(default=default, metadata={'about': about})
+
+
+@dataclass
+class Settings:
+    """How the planner decodes and schedules; every field is a parameter of the planner node."""
+
+    decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
+                                    '(plan on a copy of the world, execute, replan on mismatch)')
+    beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
+    max_steps: int = setting(MAX_STEPS, 'moves per sentence before giving up on a stop')
+    world: str = setting('', 'world to plan on for decode beam: grid, jelly, l, demo or a map '
+                             "file; '' plans on the world named in the sim's observations")
+    observation_timeout: float = setting(10.0, 'seconds to wait for the sim: for the observation '
+                                               'that answers an action, or for a first one')
+    busy_policy: str = setting('queue', 'what an instruction arriving mid-run does: queue (wait '
+                                        'its turn), preempt (the running one ends preempted) or '
+                                        'reject')
+    queue_size: int = setting(10, 'instructions that may wait (busy_policy queue); more are '
+                                  'rejected')
+    max_chars: int = setting(10_000, 'longer instructions are rejected')
+    attention: bool = setting(False, "add each decision's attention weights over the words to the "
+                                     'outcome (one more model pass per sentence, after the run)')
+
+    def problems(self):
+        """Return what is wrong with these settings, as a list of sentences."""
+        wrong = []
+        if self.decode not in DECODERS:
+            wrong.append(f'decode must be one of {", ".join(DECODERS)}, not {self.decode!r}')
+        if self.busy_policy not in BUSY_POLICIES:
+            wrong.append(f'busy_policy must be one of {", ".join(BUSY_POLICIES)}, '
+                         f'not {self.busy_policy!r}')
+        for name, low in (('beam_width', 1), ('max_steps', 1), ('queue_size', 0), ('max_chars', 1)):
+            if getattr(self, name) < low:
+                wrong.append(f'{name} must be at least {low}, not {getattr(self, name)}')
+        if not self.observation_timeout > 0:
+            wrong.append(f'observation_timeout must be positive, not {self.observation_timeout}')
+        return wrong
+
+    @classmethod
+    def descriptions(cls):
+        """Return {name: (default, description)} for every setting."""
+        return {f.name: (f.default, f.metadata['about']) for f in fields(cls)}
