@@ -19,7 +19,8 @@ from law_nav.checkpoint import FORMAT, load_member, load_policy, save_member
 from law_nav.corpus import tokenize
 from law_nav.folds import fold_data
 from law_nav.model import LAW, Config
-from law_nav.planner import Planner, Settings
+from law_nav.planner.settings import Settings
+from law_nav.planner.worker import Planner
 from law_nav.policy import Policy, Vocabulary, char_ngrams, fnv1a
 from law_nav.train import initial_member
 from law_nav_sim.episode import Episodes
