@@ -5,7 +5,7 @@ Each ablation is the vDev protocol with one switch of ``law-nav train`` changed;
 ``train.jsonl`` and ``fold.json`` do, and ``law-nav report`` evaluates the ablations whose
 checkpoints are present and otherwise keeps the numbers of its previous run. The training command
 of a fold is the full model's fold (``<models>/vdev/<map>``) as it was trained, the switch changed
-(``report.render.train_command``).
+(``report.render.train_command``; ``report.measure.recipe_differences`` compares the recipes).
 """
 import json
 from dataclasses import dataclass
@@ -92,16 +92,3 @@ def flags(parser, options, out):
         else:
             words += [flag, str(value)]
     return words + ['--out', str(out), '--quiet']
-
-
-def recipe_differences(models, ablation, name):
-    """Options of the ablation's fold that differ from the full model's fold, switches aside."""
-    mine, full = fold_record(folder(models, ablation) / name), recipe(models, name)
-    if mine is None or full is None:
-        return {}
-    skip = {k for k, _ in ablation.switches} | {'members', 'threads'}
-    theirs = mine['options']
-    default = {a.dest: a.default for a in train.options()._actions}   # an option newer than a record
-    return {k: theirs.get(k, default.get(k)) for k in sorted(set(theirs) | set(full))
-            if k not in skip and theirs.get(k, default.get(k)) != full.get(k, default.get(k))}
-

@@ -22,6 +22,7 @@ from law_nav.model import LAW, Config
 from law_nav.planner.settings import Settings
 from law_nav.planner.worker import Planner
 from law_nav.policy import Policy, Vocabulary, char_ngrams, fnv1a
+from law_nav.report.measure import recipe_differences
 from law_nav.train import initial_member
 from law_nav_sim.episode import Episodes
 from law_nav_sim.world import Pose, load_world
@@ -112,9 +113,9 @@ def test_an_option_newer_than_a_fold_record_is_no_recipe_difference(tmp_path):
     mine.mkdir(parents=True)
     new = {**old, **dict(ablation.switches), 'members': 4, 'words': 'embedding', 'buckets': 8192}
     (mine / 'fold.json').write_text(json.dumps({'options': new, 'members': []}))
-    assert ablations.recipe_differences(tmp_path, ablation, 'l') == {}
+    assert recipe_differences(tmp_path, ablation, 'l') == {}
     (mine / 'fold.json').write_text(json.dumps({'options': {**new, 'words': 'chargram'}, 'members': []}))
-    assert ablations.recipe_differences(tmp_path, ablation, 'l') == {'words': 'chargram'}
+    assert recipe_differences(tmp_path, ablation, 'l') == {'words': 'chargram'}
 
 
 def test_a_policy_refuses_a_vocabulary_without_the_models_buckets():

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import torch
 
-from law_nav import ablations, evaluate
+from law_nav import ablations, evaluate, train
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
@@ -171,6 +171,19 @@ def measure_ablations(models, present, runs, limit, previous=None):
             if record is not None:
                 entry['folds'][name] = {'members': len(record['members']),
                                         'epochs': [m['epoch'] for m in record['members']],
-                                        'differs': ablations.recipe_differences(models, a, name)}
+                                        'differs': recipe_differences(models, a, name)}
         out[a.key] = entry
     return out
+
+
+def recipe_differences(models, ablation, name):
+    """Options of the ablation's fold that differ from the full model's fold, switches aside."""
+    mine = ablations.fold_record(ablations.folder(models, ablation) / name)
+    full = ablations.recipe(models, name)
+    if mine is None or full is None:
+        return {}
+    skip = {k for k, _ in ablation.switches} | {'members', 'threads'}
+    theirs = mine['options']
+    default = {a.dest: a.default for a in train.options()._actions}   # an option newer than a record
+    return {k: theirs.get(k, default.get(k)) for k in sorted(set(theirs) | set(full))
+            if k not in skip and theirs.get(k, default.get(k)) != full.get(k, default.get(k))}
