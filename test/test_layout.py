@@ -8,8 +8,9 @@ from conftest import REPO
 PACKAGES = ('law_nav', 'law_nav_sim')
 # The longest chain of intra-project imports, in modules, law_nav_sim's counted one by one (issue
 # #10: it was 13 when verbs imported verbs). At 7 a verb sits on a library module that sits on
-# evaluate, train or the planner's worker, e.g. cli.report -> report -> evaluate -> speaker -> model
-# -> features -> law_nav_sim.world: a new import on such a path must go down, not up.
+# evaluate, train or the planner's worker, e.g. cli.report -> report.measure -> train -> greedy ->
+# pose_table -> law_nav_sim.observation -> law_nav_sim.world: a new import on such a path must go
+# down, not up.
 MAX_DEPTH = 7
 
 
