@@ -107,6 +107,7 @@ def score(path):
               'start': first.get('paragraph_start'), 'heading': 'convention',
               'segmentation': 'gold' if first.get('task') == 'multi' else None,
               'lang': first.get('lang', 'en') if first else None,
+              'split': 'test', 'reorient': 'off',       # a recording follows the test map as it starts
               'seconds': info['duration']['nanoseconds'] / 1e9}
     unfinished = list(dict.fromkeys(e['id'] for e in found if e['id'] not in done))
     return report, rows, unfinished

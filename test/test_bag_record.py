@@ -102,7 +102,8 @@ def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_
     with open(tmp_path / 'evaluate.jsonl', 'w') as out:
         theirs = evaluate.evaluate(models, task, maps=list(maps), limit=limit, predictions=out)
     assert set(ours) == set(theirs)
-    keys = ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models', 'start')
+    keys = ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models', 'start', 'split',
+            'reorient')
     assert {k: ours[k] for k in keys} == {k: theirs[k] for k in keys}
     assert ours['n'] == limit * len(maps)
 

@@ -4,6 +4,7 @@ import json
 
 import pytest
 from conftest import needs_corpus
+from helpers.routes import end_of
 
 from law_nav import checkpoint, cli, corpus, folds, rerank
 
@@ -103,9 +104,7 @@ def test_evaluate_scores_the_validation_split_of_each_fold(tmp_path, capsys):
                 ids = [e.id] if task == 'single' else e.sentence_ids
                 assert set(ids) <= valid_ids and not set(ids) & train_ids
                 assert len(words) == len(ids)
-                pose = e.start
-                for action in r['actions']:
-                    pose, _ = corpus.world(e.map).step(pose, action)
+                pose = end_of(corpus.world(e.map), e.start, r['actions'])
                 assert list(pose) == r['final_pose']
                 n = 3 if task == 'single' else 2
                 hits += list(pose)[:n] == list(e.goal)[:n]
@@ -119,10 +118,7 @@ def test_evaluate_scores_the_validation_split_of_each_fold(tmp_path, capsys):
         turned = [corpus.with_start_heading(e, 'h+180') for e, _ in valid]
         assert sum(t.start != e.start for t, (e, _) in zip(turned, valid)) >= 2
         for r, t in zip([json.loads(line) for line in open(predictions)], turned, strict=True):
-            pose = t.start
-            for action in r['actions']:
-                pose, _ = corpus.world(t.map).step(pose, action)
-            assert list(pose) == r['final_pose']
+            assert list(end_of(corpus.world(t.map), t.start, r['actions'])) == r['final_pose']
     with pytest.raises(SystemExit):
         cli.main(['evaluate', '--models', str(tmp_path), '--task', 'multi', '--split', 'validation',
                   '--start', 'sentence'])

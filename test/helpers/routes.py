@@ -137,3 +137,10 @@ ROUTES = {
     }),
 }
 ITEMS_SEEN = {'hatrack', 'lamp', 'chair', 'sofa', 'barstool', 'easel'}
+
+
+def end_of(world, pose, actions):
+    """Where ``actions`` take a robot from ``pose`` in ``world`` (each step by the world's own rule)."""
+    for action in actions:
+        pose, _ = world.step(pose, action)
+    return pose
