@@ -135,12 +135,12 @@ def read_metadata(path):
     meta = Path(path) / 'metadata.yaml'
     try:
         info = _yaml().load(meta.read_text())['rosbag2_bagfile_information']
+        if not isinstance(info, dict):
+            raise TypeError('rosbag2_bagfile_information is not a mapping')
     except FileNotFoundError:
         raise BagError(f'{path} is not a bag: no metadata.yaml (no storage file was finished)') from None
     except (KeyError, TypeError, YAMLError, UnicodeDecodeError, OSError) as e:
         raise BagError(f'{meta}: not rosbag2 metadata ({type(e).__name__}: {e})') from None
-    if not isinstance(info, dict):
-        raise BagError(f'{meta}: not rosbag2 metadata (rosbag2_bagfile_information is not a mapping)')
     return info
 
 

@@ -142,11 +142,13 @@ class Noise(NamedTuple):
 class Members(nn.Module):
     """A module whose every weight has a leading member dimension: one member out, M stacked in."""
 
-    def __init__(self, config, members):
-        """Keep the config; the word embeddings (members, vocab_size, emb) are drawn first."""
+    def __init__(self, config, members=1):
+        """Create ``members`` independently initialised copies: embeddings first, then ``_layers``."""
         super().__init__()
         self.config, self.members = config, members
         self.embed = nn.Parameter(torch.randn(members, config.vocab_size, config.emb) * 0.1)
+        self._layers(config, members)
+        self.drop = nn.Dropout(config.dropout)
 
     def member_state(self, m):
         """Return member m's weights as a state dict with a member dimension of 1."""
@@ -163,10 +165,7 @@ class Members(nn.Module):
 class LAW(Members):
     """Encoder (eq. 4-6), multi-level aligner (eq. 7-9) and decoder with deep output (eq. 10)."""
 
-    def __init__(self, config, members=1):
-        """Create ``members`` independently initialised copies of the model."""
-        super().__init__(config, members)
-        c, M = config, members
+    def _layers(self, c, M):
         if c.encoder != 'none':
             self.enc_fwd = LSTMCell(M, c.emb, c.hidden)
         if c.encoder == 'bi':
@@ -192,7 +191,6 @@ class LAW(Members):
             self.A = nn.Parameter(turn.expand(M, 4, len(ACTIONS)).clone())
         if c.words == 'chargram':   # n-gram rows E_g, drawn last: the other weights as without them
             self.grams = nn.Parameter(torch.randn(M, c.buckets, c.emb) * 0.1)
-        self.drop = nn.Dropout(c.dropout)
 
     def dropout(self, x, noise=None):
         """Dropout: the module's own (in training), or ``x * noise`` for a mask the trainer drew."""

@@ -310,65 +310,70 @@ def _as_documented(policy, outs, queue_size):
         and outs[-1]['status'] in FINISHED   # the last one is never preempted
 
 
+def _rounds(map_name, start, model, params, k, one_round):
+    """Run ``one_round(graph, r)`` for r < ``k`` in one graph; summarise the rows it returns."""
+    with graph(map_name, start, model, params) as g:
+        return _fault_summary([one_round(g, r) for r in range(k)])
+
+
 def fault_sim(model, map_name, k, seed=0):
     """Kill -9 the sim mid-episode and restart it, ``k`` times; return figures."""
     rng = random.Random(seed)
     items = [it for it in corpus_mix(map_name, rng) if isinstance(it[2], list)]   # long paragraphs
-    rows = []
-    with graph(map_name, items[0][1], model, ['observation_timeout:=120.0']) as g:
+
+    def kill_the_sim(g, r):
         c = g.client
-        for r in range(k):
-            ident, start, sentences = f'fs{r}', items[r % len(items)][1], items[r % len(items)][2]
-            seq = c.reset_to(start, ANSWER)
-            seen = len(c.actions)
-            c.send(sentences, ident, min_seq=seq)
-            c.spin_until(lambda s=seen: len(c.actions) > s, f'a first action of {ident}', ANSWER)
-            g.kill('sim')
-            g.start_sim()
-            out = one_outcome(c, ident)
-            line = f'instruction {ident}: {out["status"]}'
-            deadline = time.monotonic() + 10.0   # the log line is written just after the outcome
-            while line not in g.planner_log() and time.monotonic() < deadline:
-                _settle(c, 0.2)
-            told = line in g.planner_log()
-            after = c.instruct(sentences[0], ANSWER, min_seq=c.reset_to(start, ANSWER))
-            rows.append({'status': out['status'], 'says_restarted': 'restarted' in out['reason'],
-                         'logged': told, 'recovered': after['status'] in FINISHED,
-                         'once': c.counts.get(ident) == 1})
-    return _fault_summary(rows)
+        ident, start, sentences = f'fs{r}', items[r % len(items)][1], items[r % len(items)][2]
+        seq = c.reset_to(start, ANSWER)
+        seen = len(c.actions)
+        c.send(sentences, ident, min_seq=seq)
+        c.spin_until(lambda s=seen: len(c.actions) > s, f'a first action of {ident}', ANSWER)
+        g.kill('sim')
+        g.start_sim()
+        out = one_outcome(c, ident)
+        line = f'instruction {ident}: {out["status"]}'
+        deadline = time.monotonic() + 10.0   # the log line is written just after the outcome
+        while line not in g.planner_log() and time.monotonic() < deadline:
+            _settle(c, 0.2)
+        told = line in g.planner_log()
+        after = c.instruct(sentences[0], ANSWER, min_seq=c.reset_to(start, ANSWER))
+        return {'status': out['status'], 'says_restarted': 'restarted' in out['reason'],
+                'logged': told, 'recovered': after['status'] in FINISHED, 'once': c.counts.get(ident) == 1}
+
+    return _rounds(map_name, items[0][1], model, ['observation_timeout:=120.0'], k, kill_the_sim)
 
 
 def fault_planner(model, map_name, k, seed=0, queued=3):
     """Kill -9 the planner mid-queue and restart it, ``k`` times; re-send what it held."""
     rng = random.Random(seed)
     items = corpus_mix(map_name, rng)
-    rows = []
-    with graph(map_name, items[0][1], model, ['busy_policy:=queue']) as g:
+
+    def kill_the_planner(g, r):
         c = g.client
-        for r in range(k):
-            done = c.instruct(items[r % len(items)][2], ANSWER,
-                              min_seq=c.reset_to(items[r % len(items)][1], ANSWER))   # finished before
-            start = items[(r + 1) % len(items)][1]
-            seq = c.reset_to(start, ANSWER)
-            held = [f'fp{r}-{j}' for j in range(1 + queued)]
-            seen = len(c.actions)
-            long = next(it[2] for it in items if isinstance(it[2], list))
-            for ident in held:
-                c.send(long, ident, min_seq=seq)
-            c.spin_until(lambda s=seen: len(c.actions) > s, f'a first action of {held[0]}', ANSWER)
-            g.kill('planner')
-            lost = [i for i in held if i not in c.counts]   # the dead planner never answers these
-            g.start_planner()
-            for ident in lost:   # what a client does when its planner dies: send them again
-                c.send(long, ident, min_seq=c.reset_to(start, ANSWER))
-                one_outcome(c, ident)
-            _settle(c, 1.0)
-            rows.append({'status': 'lost then re-sent' if lost else 'answered before the kill',
-                         'lost': len(lost), 'kept': c.outcomes.get(done['id']) == done,
-                         'logged': 'ready:' in g.planner_log(),
-                         'recovered': all(c.outcomes[i]['status'] in FINISHED for i in held),
-                         'once': all(c.counts.get(i) == 1 for i in held)})
-    return _fault_summary(rows)
+        done = c.instruct(items[r % len(items)][2], ANSWER,
+                          min_seq=c.reset_to(items[r % len(items)][1], ANSWER))   # finished before
+        start = items[(r + 1) % len(items)][1]
+        seq = c.reset_to(start, ANSWER)
+        held = [f'fp{r}-{j}' for j in range(1 + queued)]
+        seen = len(c.actions)
+        long = next(it[2] for it in items if isinstance(it[2], list))
+        for ident in held:
+            c.send(long, ident, min_seq=seq)
+        c.spin_until(lambda s=seen: len(c.actions) > s, f'a first action of {held[0]}', ANSWER)
+        g.kill('planner')
+        lost = [i for i in held if i not in c.counts]   # the dead planner never answers these
+        g.start_planner()
+        for ident in lost:   # what a client does when its planner dies: send them again
+            c.send(long, ident, min_seq=c.reset_to(start, ANSWER))
+            one_outcome(c, ident)
+        _settle(c, 1.0)
+        return {'status': 'lost then re-sent' if lost else 'answered before the kill',
+                'lost': len(lost), 'kept': c.outcomes.get(done['id']) == done,
+                'logged': 'ready:' in g.planner_log(),
+                'recovered': all(c.outcomes[i]['status'] in FINISHED for i in held),
+                'once': all(c.counts.get(i) == 1 for i in held)}
+
+    return _rounds(map_name, items[0][1], model, ['busy_policy:=queue'], k, kill_the_planner)
 
 
 def fault_record(models, map_name, k, limit, seed=0, tries=4):

@@ -11,7 +11,6 @@ the follower's folds (``folds.fold_sets``). Files ``speaker-NN.pt`` are read wit
 from dataclasses import asdict, dataclass
 
 import torch
-import torch.nn as nn
 import torch.nn.functional as F
 
 from law_nav import weights
@@ -53,17 +52,13 @@ def vocabulary(examples, min_count=2):
 class Speaker(Members):
     """Route encoder (LSTM over [y_t; a_t]) and word decoder (LSTM, attention over the steps)."""
 
-    def __init__(self, config, members=1):
-        """Create ``members`` independently initialised speakers."""
-        super().__init__(config, members)
-        c, M = config, members
+    def _layers(self, c, M):
         self.enc = LSTMCell(M, c.features + len(ACTIONS), c.hidden)
         self.dec = LSTMCell(M, c.emb, c.hidden)
         self.W = Linear(M, c.hidden, c.hidden, bias=False)
         self.Ls = Linear(M, c.hidden, c.hidden, bias=False)
         self.Lz = Linear(M, c.hidden, c.hidden)
         self.L0 = Linear(M, c.hidden, c.vocab_size)
-        self.drop = nn.Dropout(c.dropout)
 
     def encode(self, features, actions, steps):
         """Route annotations h_t (M, B, T, hidden), their mask, and the last real step's (h, c)."""

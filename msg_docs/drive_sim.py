@@ -43,11 +43,11 @@ def main(actions):
     reset = node.create_client(Trigger, '/reset')
 
     def wait_for(condition, what):
-        deadline = time.monotonic() + TIMEOUT
-        while not condition():
-            if time.monotonic() > deadline:
-                raise SystemExit(f'drive_sim: no {what} after {TIMEOUT} s; is the sim running?')
+        give_up = time.monotonic() + TIMEOUT
+        while not condition() and time.monotonic() < give_up:
             rclpy.spin_once(node, timeout_sec=0.1)
+        if not condition():
+            raise SystemExit(f'drive_sim: no {what} after {TIMEOUT} s; is the sim running?')
 
     # Discovery: the sim subscribes to /action, its latched observation is here, /reset is up.
     wait_for(lambda: action_pub.get_subscription_count() > 0 and latest[0] is not None

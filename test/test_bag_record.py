@@ -51,13 +51,16 @@ def finished_files(path):
         return 0
 
 
-def wait_for_finished_file(proc, path):
-    """Wait until the recording has finished a storage file (it holds finished episodes)."""
+def recording_underway(models, path, *options, maps=(HELD_OUT,)):
+    """Start a recording and wait until it has finished a storage file (it holds finished
+    episodes); return the running process."""
+    proc = record(models, path, *options, maps=maps)
     deadline = time.monotonic() + TIMEOUT
     while not finished_files(path):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, 'no storage file finished'
         time.sleep(0.05)
+    return proc
 
 
 def killed_child(proc, module):
@@ -131,8 +134,7 @@ def assert_one_block_per_episode(path):
 
 def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate_scores(models, tmp_path):
     path, options, maps = tmp_path / 'single', ['--limit', '12', '--split', '3'], (HELD_OUT, 'grid')
-    proc = record(models, path, *options, maps=maps)
-    wait_for_finished_file(proc, path)
+    proc = recording_underway(models, path, *options, maps=maps)
     stop_with(proc, signal.SIGINT)   # exit status 130
     report, _, unfinished = score.score(path)   # readable, with every finished episode
     assert 3 <= report['n'] < 24 and len(unfinished) <= 1   # at most the one in flight
@@ -152,8 +154,7 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
 def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_path):
     path, options = tmp_path / 'multi', ['--task', 'multi', '--limit', '5', '--storage', 'sqlite3',
                                          '--split', '1']
-    proc = record(models, path, *options)
-    wait_for_finished_file(proc, path)
+    proc = recording_underway(models, path, *options)
     err = killed_child(proc, 'law_nav.ros.planner_node')
     assert 'the planner exited with status -9' in err and 'run the same command with --resume' in err
     report, _, _ = score.score(path)
@@ -167,8 +168,7 @@ def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_p
 
 def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
     path = tmp_path / 'sim'
-    proc = record(models, path, '--limit', '40', '--split', '2')
-    wait_for_finished_file(proc, path)
+    proc = recording_underway(models, path, '--limit', '40', '--split', '2')
     err = killed_child(proc, 'law_nav_sim.sim_node')
     assert 'the sim exited with status -9' in err
     report, _, _ = score.score(path)
@@ -177,8 +177,7 @@ def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
 
 def test_sigterm_finishes_the_open_file_and_stops_the_children(models, tmp_path):
     path = tmp_path / 'term'
-    proc = record(models, path, '--limit', '40', '--split', '2')
-    wait_for_finished_file(proc, path)
+    proc = recording_underway(models, path, '--limit', '40', '--split', '2')
     kids = [child(proc.pid, m) for m in ('law_nav_sim.sim_node', 'law_nav.ros.planner_node')]
     stop_with(proc, signal.SIGTERM)   # exit status 143
     assert not any(Path(f'/proc/{k}').exists() for k in kids)
@@ -224,8 +223,7 @@ def test_a_mandarin_model_records_mandarin_sentences_and_scores_as_evaluate(tmp_
 
 def test_a_sigkilled_recording_leaves_its_open_file_in_partial_and_resume_names_it(models, tmp_path):
     path = tmp_path / 'killed'
-    proc = record(models, path, '--limit', '6', '--split', '2')
-    wait_for_finished_file(proc, path)
+    proc = recording_underway(models, path, '--limit', '6', '--split', '2')
     partial = path / bag.PARTIAL
     deadline = time.monotonic() + TIMEOUT
     while not (partial.is_dir() and any(partial.iterdir())):   # the next file is open

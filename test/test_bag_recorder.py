@@ -5,7 +5,7 @@ import signal
 import subprocess
 import time
 
-from helpers.graph import AT_WALL, TIMEOUT, WALK, client, planner_process, warm_up
+from helpers.graph import AT_WALL, TIMEOUT, WALK, running, warm_up
 from helpers.models import walker
 from helpers.processes import RECORDER, sim_process
 from mcap.reader import make_reader
@@ -60,7 +60,7 @@ def probe(c, recorder, path):
 
 def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tmp_path):
     path = tmp_path / 'live'
-    with sim_process(), planner_process(walker()), client() as c:
+    with running(walker()) as (_, _, c):
         warm_up(c)
         with sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as recorder:
             last_probe = probe(c, recorder, path)

@@ -17,17 +17,17 @@ def policy(members=1, seed=0):
     return Policy(LAW(Config(vocab_size=len(vocab), emb=8, hidden=8), members), vocab)
 
 
-def world_and_start(name):
-    """Corpus map ``name`` and the start pose of its first single sentence."""
-    return corpus.world(name), next(e.start for e in corpus.load_single() if e.map == name)
+def decoding(name, members, seed):
+    """A tiny policy, corpus map ``name`` and the start pose of its first single sentence."""
+    return policy(members, seed), corpus.world(name), next(e.start for e in corpus.load_single()
+                                                          if e.map == name)
 
 
 @needs_corpus
 def test_beam_width_one_is_greedy():
     for seed in range(4):
-        p = policy(members=2, seed=seed)
         for name in ('grid', 'l'):
-            world, start = world_and_start(name)
+            p, world, start = decoding(name, members=2, seed=seed)
             for sentences in ([SENTENCES[0]], SENTENCES):
                 g = greedy.follow(p, world, start, sentences, max_steps=8)
                 b = beam_search.follow(p, world, start, sentences, beam=1, max_steps=8)
@@ -36,8 +36,7 @@ def test_beam_width_one_is_greedy():
 
 @needs_corpus
 def test_beam_paths_are_legal_and_capped():
-    p = policy(members=3, seed=1)
-    world, start = world_and_start('jelly')
+    p, world, start = decoding('jelly', members=3, seed=1)
     for beam in (2, 5, 10):
         actions, poses = beam_search.follow(p, world, start, SENTENCES, beam=beam, max_steps=6)
         assert len(poses) == len(actions) + 1 and len(actions) <= 6 * len(SENTENCES)
@@ -49,8 +48,7 @@ def test_beam_paths_are_legal_and_capped():
 
 @needs_corpus
 def test_beam_returns_best_scoring_hypotheses_first():
-    p = policy(members=2, seed=2)
-    world, start = world_and_start('grid')
+    p, world, start = decoding('grid', members=2, seed=2)
     seeds = [beam_search.Hypothesis(0.0, [], [start])]
     found = beam_search.search(p, [(world, seeds, SENTENCES[2], 5)], beam=5)[0]
     assert 1 <= len(found) <= 5
@@ -81,8 +79,7 @@ def test_batched_training_rollout_matches_greedy_follow():
 @needs_corpus
 def test_bench_loop_policy_decodes_like_the_batched_ensemble():
     from law_nav.bench import LoopPolicy
-    p = policy(members=3, seed=4)
-    world, start = world_and_start('grid')
+    p, world, start = decoding('grid', members=3, seed=4)
     assert greedy.follow(LoopPolicy(p), world, start, SENTENCES, max_steps=6) == \
         greedy.follow(p, world, start, SENTENCES, max_steps=6)
 

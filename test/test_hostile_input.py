@@ -170,17 +170,28 @@ def edited_world_texts():
     return cut | hole | retyped | st.binary(max_size=200).map(lambda b: b.decode('latin-1'))
 
 
+def loaded_or_refused(load, name, content, error):
+    """``load(path)`` of a temporary file ``name`` holding ``content`` (text or bytes): what it
+    returns, or None if it raised ``error``, whose message must name the file."""
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / name
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content, encoding='utf-8', errors='surrogatepass')
+        try:
+            return load(path)
+        except error as e:
+            assert str(path) in str(e)
+            return None
+
+
 @given(edited_world_texts())
 @FILES
 def test_any_world_file_loads_or_is_a_world_error(text):
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / 'map.xml'
-        path.write_text(text, encoding='utf-8', errors='surrogatepass')
-        try:
-            world = load_world(str(path))
-        except WorldError as e:
-            assert str(path) in str(e)
-            return
+    world = loaded_or_refused(lambda path: load_world(str(path)), 'map.xml', text, WorldError)
+    if world is None:
+        return
     for cell, item in world.items.items():   # what loaded is a usable world
         assert all(isinstance(v, int) for v in cell) and isinstance(item, str)
     for pair in world.halls:
@@ -224,14 +235,10 @@ MEMBER = (walker() / 'member-00.pt').read_bytes()
                  st.binary(max_size=300)))
 @FILES
 def test_any_damaged_model_file_is_a_model_error(blob):
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / 'member-00.pt'
-        path.write_bytes(blob)
-        try:
-            config, words, state, _ = load_member(path)
-        except ModelError as e:
-            assert str(path) in str(e)
-            return
+    loaded = loaded_or_refused(load_member, 'member-00.pt', blob, ModelError)
+    if loaded is None:
+        return
+    config, words, state, _ = loaded
     assert len(words) == config.vocab_size - 2 and all(torch.isfinite(v).all() for v in state.values())
 
 

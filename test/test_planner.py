@@ -22,17 +22,21 @@ def as_poses(outcome):
 
 
 @needs_corpus
-def test_closed_loop_equals_offline_greedy_in_process():
+@pytest.mark.parametrize('decode, singles, paragraphs', [('greedy', 40, 5), ('beam', 15, 4)])
+def test_closed_loop_equals_offline_decoding_in_process(decode, singles, paragraphs):
     policy = load_policy(held_out_model())
-    loop = InProcess(policy)
+    loop = InProcess(policy, decode=decode, beam_width=4)
     world = corpus.world(HELD_OUT)
-    for e in held_out_sample(corpus.load_single(), 40) + held_out_sample(corpus.load_paragraphs(), 5):
+    for e in held_out_sample(corpus.load_single(), singles) + \
+            held_out_sample(corpus.load_paragraphs(), paragraphs):
         loop.reset(HELD_OUT, e.start)
         out = loop.run(e.text)
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        actions, poses = greedy.follow(policy, world, e.start, sentences)
-        assert (out['actions'], as_poses(out)) == (actions, poses), e.id
+        offline = greedy.follow(policy, world, e.start, sentences) if decode == 'greedy' else \
+            beam_search.follow(policy, world, e.start, sentences, 4)
+        assert (out['actions'], as_poses(out)) == offline, e.id
         assert out['status'] in ('stopped', 'max_steps') and out['sentences'] == len(sentences)
+        assert out['replans'] == 0
     loop.planner.close()
 
 
@@ -47,21 +51,6 @@ def test_beam_plan_is_beam_search_follow_cut_into_sentences():
         assert len(segments) == len(sentences)
         assert [a for seg, _ in segments for a in seg] == actions
         assert [segments[0][1][0]] + [p for _, ps in segments for p in ps[1:]] == poses
-
-
-@needs_corpus
-def test_beam_mode_closed_loop_equals_offline_beam():
-    policy = load_policy(held_out_model())
-    loop = InProcess(policy, decode='beam', beam_width=4)
-    world = corpus.world(HELD_OUT)
-    for e in held_out_sample(corpus.load_single(), 15) + held_out_sample(corpus.load_paragraphs(), 4):
-        loop.reset(HELD_OUT, e.start)
-        out = loop.run(e.text)
-        sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        assert (out['actions'], as_poses(out)) == \
-            beam_search.follow(policy, world, e.start, sentences, 4), e.id
-        assert out['replans'] == 0
-    loop.planner.close()
 
 
 def test_walker_walks_to_the_wall_in_both_decoders():

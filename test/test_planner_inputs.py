@@ -2,27 +2,17 @@
 import json
 
 import pytest
-from helpers.graph import (
-    AT_WALL,
-    PATIENT,
-    TIMEOUT,
-    WALK,
-    cdr_string,
-    client,
-    first_action_of,
-    paused,
-    planner_process,
-)
+from helpers import graph
 from helpers.models import walker
-from helpers.processes import sim_process
 from std_msgs.msg import String
 
 
 @pytest.fixture(scope='module')
 def queueing(module_domain):
     """One sim and one walker planner (queue policy, queue of 1) for this module's simple cases."""
-    with sim_process() as sim, planner_process(walker(), 'queue_size:=1', PATIENT) as planner, client() as c:
-        assert c.instruct('go forward', TIMEOUT)['final_pose'] == AT_WALL   # where each case starts
+    with graph.running(walker(), 'queue_size:=1', graph.PATIENT) as (sim, planner, c):
+        # where each case starts
+        assert c.instruct('go forward', graph.TIMEOUT)['final_pose'] == graph.AT_WALL
         yield sim, planner, c
 
 
@@ -42,7 +32,7 @@ BAD = {
                                "not valid JSON (Expecting ',' delimiter: line 1 column 40"),
     'JSON that is not an object': ('[1, 2]', 'rejected', 'must be an object, not a list'),
     'NUL (rclpy ends the string there)': ('go\x00 forward', 'stopped', 'stopped after 0 actions'),
-    'invalid UTF-8': (cdr_string(b'go \xff\xfe forward \xc3'), 'stopped', 'stopped after 0 actions'),
+    'invalid UTF-8': (graph.cdr_string(b'go \xff\xfe forward \xc3'), 'stopped', 'stopped after 0 actions'),
 }
 
 
@@ -61,31 +51,29 @@ def test_bad_input_gets_one_outcome_and_the_node_goes_on(queueing, name):
     data, status, why = BAD[name]
     before = len(c.outcomes)
     c.instruction_pub.publish(data if isinstance(data, bytes) else String(data=data))
-    c.spin_until(lambda: len(c.outcomes) > before, f'outcome for {name}', TIMEOUT)
+    c.spin_until(lambda: len(c.outcomes) > before, f'outcome for {name}', graph.TIMEOUT)
     [out] = list(c.outcomes.values())[before:]
     assert out['status'] == status and why in out['reason'], out
     assert ('unknown' in out['reason']) == ('unknown' in why), out
     assert len(json.dumps(out)) < 2000
     assert out['text'] == TEXT.get(name, data)
     if status == 'stopped':   # the walker, at the wall, stops at once
-        assert (out['actions'], out['poses']) == ([], [AT_WALL])
-    follow_up = c.instruct('go forward', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
-    assert (follow_up['status'], follow_up['actions']) == ('stopped', WALK)
+        assert (out['actions'], out['poses']) == ([], [graph.AT_WALL])
+    follow_up = c.instruct('go forward', graph.TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
+    assert (follow_up['status'], follow_up['actions']) == ('stopped', graph.WALK)
     assert planner.proc.poll() is None
 
 
 def test_queue_policy_queues_one_and_rejects_the_overflow(queueing):
     sim, _, c = queueing
-    seq = c.reset_to([0, 0, 90])
-    with paused(sim):
-        first_action_of(c, 'go forward', 'A', min_seq=seq)
+    with graph.waiting_on_a(c, sim, c.reset_to([0, 0, 90])):
         c.send('walk to the lamp', 'B')
         c.send('turn left', 'C')
-        c.spin_until(lambda: 'C' in c.outcomes, 'outcome of C', TIMEOUT)
+        c.spin_until(lambda: 'C' in c.outcomes, 'outcome of C', graph.TIMEOUT)
         assert c.outcomes['C']['status'] == 'rejected'
         assert 'queue full: 1 instruction waiting (queue_size 1)' in c.outcomes['C']['reason']
         assert 'A' not in c.outcomes and 'B' not in c.outcomes   # A waits for the paused sim
     a, b = c.outcome('A'), c.outcome('B')
-    assert (a['status'], a['actions'], a['final_pose']) == ('stopped', WALK, AT_WALL)
-    assert (b['status'], b['actions'], b['poses']) == ('stopped', [], [AT_WALL])   # at the wall
+    assert (a['status'], a['actions'], a['final_pose']) == ('stopped', graph.WALK, graph.AT_WALL)
+    assert (b['status'], b['actions'], b['poses']) == ('stopped', [], [graph.AT_WALL])   # at the wall
     assert list(c.outcomes)[-3:] == ['C', 'A', 'B']

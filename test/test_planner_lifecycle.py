@@ -2,7 +2,7 @@
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from helpers.graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process
+from helpers.graph import AT_WALL, TIMEOUT, WALK, first_action_of, paused, planner_process, running
 from helpers.models import walker
 from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
@@ -97,7 +97,7 @@ def test_configure_activate_deactivate_cleanup_over_the_lifecycle_services():
 
 
 def test_autostart_serves_at_once_and_reports_active():
-    with sim_process(), planner_process(walker()), client() as c:
+    with running(walker()) as (_, _, c):
         life = Lifecycle(c)
         assert life.state() == 'active'
         assert c.instruct('go forward', TIMEOUT)['status'] == 'stopped'
@@ -110,7 +110,7 @@ def yaw(msg):
 
 def test_beam_decoding_publishes_its_plan_on_plan():
     plans = []
-    with sim_process(), planner_process(walker(), 'decode:=beam', 'beam_width:=2'), client() as c:
+    with running(walker(), 'decode:=beam', 'beam_width:=2') as (_, _, c):
         c.create_subscription(Path, 'plan', plans.append, profile(LATCHED))
         out = c.instruct('go forward', TIMEOUT)
         c.spin_until(lambda: plans, '/plan', TIMEOUT)

@@ -9,9 +9,8 @@ import re
 
 import pytest
 from conftest import REPO, needs_corpus
-from helpers.graph import TIMEOUT, client, planner_process
+from helpers.graph import TIMEOUT, running
 from helpers.models import HELD_OUT, MANDARIN, mandarin_model
-from helpers.processes import sim_process
 
 from law_nav import corpus, greedy
 from law_nav.checkpoint import load_policy
@@ -37,8 +36,7 @@ def graph(request):
     """(model folder, client) with a sim on the held-out map and a planner on a Mandarin model."""
     model = mandarin_model(request.param)
     start = cases()[0].start
-    with sim_process(f'world:={HELD_OUT}', f'start:={list(start)}'), planner_process(model), \
-            client() as c:
+    with running(model, sim=(f'world:={HELD_OUT}', f'start:={list(start)}')) as (_, _, c):
         yield model, c
 
 

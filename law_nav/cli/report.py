@@ -11,8 +11,8 @@ from law_nav import report as library
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav.report.measure import measure, measure_ablations
+from law_nav.report.plan import PROTOCOLS
 from law_nav.report.render import render, update_readme
-from law_nav.report.runs import PROTOCOLS
 
 
 def main(argv=None, prog='law-nav report'):

@@ -11,7 +11,7 @@ from law_nav import ablations, evaluate, train
 from law_nav import progress as progress_bar
 from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
-from law_nav.report.runs import (
+from law_nav.report.plan import (
     ABLATION_RUNS,
     MAIN_START,
     MANDARIN,

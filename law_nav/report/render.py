@@ -4,18 +4,7 @@ from pathlib import Path
 
 from law_nav import ablations, corpus, folds, train
 from law_nav.corpus import MAPS
-from law_nav.report import prose
-from law_nav.report.runs import (
-    MAIN_START,
-    MANDARIN,
-    MANDARIN_SETTINGS,
-    OTHER_START,
-    PROTOCOLS,
-    SETTINGS,
-    SPEAKER_RUNS,
-    TASKS,
-    pct,
-)
+from law_nav.report import plan, prose
 
 OTHERS = [('Chen & Mooney (2011)', 54.40, 16.18), ('Chen (2012)', 57.28, 19.18),
           ('Kim & Mooney (2012)', 57.22, 20.17), ('Kim & Mooney (2013)', 62.81, 26.57),
@@ -27,7 +16,7 @@ PAPER_WITHIN = {'single': (71.73, 86.62, 92.86, 95.74), 'multi': (26.07, 42.88, 
 README_START, README_END = '<!-- law-nav report: table 1 -->', '<!-- /law-nav report -->'
 
 
-def find(results, protocol, task, decode, members, start=MAIN_START, lang='en', spoken=False):
+def find(results, protocol, task, decode, members, start=plan.MAIN_START, lang='en', spoken=False):
     """The run with these settings (``spoken``: reranked by the speakers).
 
     Runs from before ``--start`` started multi at the paragraph's path; runs from before ``--lang``
@@ -47,12 +36,12 @@ def reranked(results, lang='en'):
 def gap(results, protocol, task):
     """Our beam-10 ensemble accuracy minus the paper's, in points."""
     ours = 100 * find(results, protocol, task, 'beam', None)['accuracy']
-    return ours - PAPER[(protocol, 'beam')][TASKS.index(task)]
+    return ours - PAPER[(protocol, 'beam')][plan.TASKS.index(task)]
 
 
 def measured(results, lang='en'):
     """The protocols that have runs in ``lang``, in order."""
-    return [p for p in PROTOCOLS if any(r['protocol'] == p and r.get('lang', 'en') == lang
+    return [p for p in plan.PROTOCOLS if any(r['protocol'] == p and r.get('lang', 'en') == lang
                                         for r in results['runs'])]
 
 
@@ -60,41 +49,45 @@ def table1(results):
     """Table 1 rows: the other systems, the paper's model, ours (markdown lines)."""
     out = ['| method | single-sentence | multi-sentence |', '|---|---|---|']
     out += [f'| {name} | {s:.2f} | {"–" if m is None else f"{m:.2f}"} |' for name, s, m in OTHERS]
-    for protocol in PROTOCOLS:
+    for protocol in plan.PROTOCOLS:
         s, m = PAPER[(protocol, 'beam')]
         out.append(f'| Mei et al. 2016 ({protocol}, paper) | {s:.2f} | {m:.2f} |')
     for protocol in measured(results):
-        s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in TASKS)
-        out.append(f'| **this repository ({protocol})** | **{pct(s)}** | **{pct(m)}** |')
+        s, m = (find(results, protocol, t, 'beam', None)['accuracy'] for t in plan.TASKS)
+        out.append(f'| **this repository ({protocol})** | **{plan.pct(s)}** | **{plan.pct(m)}** |')
     for protocol in reranked(results):
-        s, m = (find(results, protocol, t, 'beam', None, spoken=True)['accuracy'] for t in TASKS)
-        out.append(f'| **this repository ({protocol}) + speaker reranking** | **{pct(s)}** | **{pct(m)}** |')
-    for protocol in measured(results, MANDARIN):
-        s, m = (find(results, protocol, t, 'beam', None, lang=MANDARIN)['accuracy'] for t in TASKS)
-        out.append(f'| **this repository ({protocol}, Mandarin)** | **{pct(s)}** | **{pct(m)}** |')
-    for protocol in reranked(results, MANDARIN):
-        s, m = (find(results, protocol, t, 'beam', None, lang=MANDARIN, spoken=True)['accuracy']
-                for t in TASKS)
-        out.append(f'| **this repository ({protocol}, Mandarin) + speaker reranking** | **{pct(s)}** | '
-                   f'**{pct(m)}** |')
+        s, m = (find(results, protocol, t, 'beam', None, spoken=True)['accuracy'] for t in plan.TASKS)
+        out.append(f'| **this repository ({protocol}) + speaker reranking** | **{plan.pct(s)}** | '
+                   f'**{plan.pct(m)}** |')
+    for protocol in measured(results, plan.MANDARIN):
+        s, m = (find(results, protocol, t, 'beam', None, lang=plan.MANDARIN)['accuracy'] for t in plan.TASKS)
+        out.append(f'| **this repository ({protocol}, Mandarin)** | **{plan.pct(s)}** | **{plan.pct(m)}** |')
+    for protocol in reranked(results, plan.MANDARIN):
+        s, m = (find(results, protocol, t, 'beam', None, lang=plan.MANDARIN, spoken=True)['accuracy']
+                for t in plan.TASKS)
+        out.append(f'| **this repository ({protocol}, Mandarin) + speaker reranking** | **{plan.pct(s)}** | '
+                   f'**{plan.pct(m)}** |')
     return out
+
+
+def section(title, text, *columns):
+    """A section's opening lines: its heading, its prose and the header of its table."""
+    return ['', title, '', text, '', '| ' + ' | '.join(columns) + ' |', '|' + '---|' * len(columns)]
 
 
 def mandarin(results):
     """Section lines: Mandarin beside English, per protocol and setting (empty without Mandarin runs)."""
-    protocols = measured(results, MANDARIN)
+    protocols = measured(results, plan.MANDARIN)
     if not protocols:
         return []
-    out = ['', '## 1a. Mandarin instructions beside English', '',
-           prose.MANDARIN, '',
-           '| protocol | task | decoding | paragraph start | English | Mandarin | Mandarin - English |',
-           '|---|---|---|---|---|---|---|']
+    out = section('## 1a. Mandarin instructions beside English', prose.MANDARIN, 'protocol', 'task',
+                  'decoding', 'paragraph start', 'English', 'Mandarin', 'Mandarin - English')
     for protocol in protocols:
-        settings = [(*s, False) for s in MANDARIN_SETTINGS]
-        settings += [(t, 'beam', st, True) for t, st in SPEAKER_RUNS
-                     if protocol in reranked(results, MANDARIN)]
+        settings = [(*s, False) for s in plan.MANDARIN_SETTINGS]
+        settings += [(t, 'beam', st, True) for t, st in plan.SPEAKER_RUNS
+                     if protocol in reranked(results, plan.MANDARIN)]
         for task, decode, start, spoken in settings:
-            zh = find(results, protocol, task, decode, None, start, MANDARIN, spoken)['accuracy']
+            zh = find(results, protocol, task, decode, None, start, plan.MANDARIN, spoken)['accuracy']
             try:
                 en = find(results, protocol, task, decode, None, start, spoken=spoken)['accuracy']
             except StopIteration:
@@ -102,28 +95,26 @@ def mandarin(results):
             diff = '–' if en is None else f'{100 * (zh - en):+.2f}'
             out.append(f'| {protocol} | {task} | {decode}{" 10" if decode == "beam" else ""}'
                        f'{" + speaker" if spoken else ""} | '
-                       f'{start if task == "multi" else ""} | {pct(en)} | {pct(zh)} | {diff} |')
+                       f'{start if task == "multi" else ""} | {plan.pct(en)} | {plan.pct(zh)} | {diff} |')
     return out + ['', prose.CHEN_2012_CHINESE]
 
 
 def speaker_section(results):
     """Section 1c: the beam reranked by the speakers, beside the beam alone (empty without them)."""
-    rows = [(p, lang) for lang in ('en', MANDARIN) for p in reranked(results, lang)]
+    rows = [(p, lang) for lang in ('en', plan.MANDARIN) for p in reranked(results, lang)]
     if not rows:
         return []
-    out = ['', '### 1c. Pragmatic reranking with a speaker', '',
-           prose.SPEAKER, '',
-           '| protocol | language | task | beam 10 alone | + speaker | chosen W per test map |',
-           '|---|---|---|---|---|---|']
+    out = section('### 1c. Pragmatic reranking with a speaker', prose.SPEAKER, 'protocol', 'language',
+                  'task', 'beam 10 alone', '+ speaker', 'chosen W per test map')
     for protocol, lang in rows:
-        for task, start in SPEAKER_RUNS:
+        for task, start in plan.SPEAKER_RUNS:
             alone = find(results, protocol, task, 'beam', None, start, lang)
             spoken = find(results, protocol, task, 'beam', None, start, lang, spoken=True)
             chosen = ', '.join(f'{m} {c["weight"]} ({c["norm"]})'
                                for m, c in spoken['speaker']['maps'].items())
             out.append(f'| {protocol} | {corpus.language(lang).name} | {task} | '
-                       f'{pct(alone["accuracy"])} ± {pct(alone["stderr"])} | '
-                       f'{pct(spoken["accuracy"])} ± {pct(spoken["stderr"])} | {chosen} |')
+                       f'{plan.pct(alone["accuracy"])} ± {plan.pct(alone["stderr"])} | '
+                       f'{plan.pct(spoken["accuracy"])} ± {plan.pct(spoken["stderr"])} | {chosen} |')
     return out
 
 
@@ -146,7 +137,8 @@ def render(results, models='models'):
         out += [prose.SMOKE_RUN.format(limit=results['limit']), '']
     out += ['## 1. Table 1: overall accuracy (beam 10, whole ensembles; members per fold in section 7)',
             ''] + table1(results)
-    gaps = [f'{p} ' + ', '.join(f'{t} {gap(results, p, t):+.2f}' for t in TASKS) for p in measured(results)]
+    gaps = [f'{p} ' + ', '.join(f'{t} {gap(results, p, t):+.2f}' for t in plan.TASKS)
+            for p in measured(results)]
     out += ['', 'Gap to the paper (ours - paper, points): ' + '; '.join(gaps) + '.']
     out += mandarin(results)
     out += robustness_section(results)
@@ -155,12 +147,12 @@ def render(results, models='models'):
             '| protocol | models | decoding | single | multi | paper single | paper multi |',
             '|---|---|---|---|---|---|---|']
     for protocol in measured(results):
-        for decode, members in SETTINGS:
-            s, m = (find(results, protocol, t, decode, members)['accuracy'] for t in TASKS)
+        for decode, members in plan.SETTINGS:
+            s, m = (find(results, protocol, t, decode, members)['accuracy'] for t in plan.TASKS)
             paper = PAPER[(protocol, decode)] if members is None else ('', '')
             label = 'member-00 alone' if members == 1 else f'ensemble of {results_members(results, protocol)}'
-            out.append(f'| {protocol} | {label} | {decode}{" 10" if decode == "beam" else ""} | {pct(s)} | '
-                       f'{pct(m)} | {paper[0]} | {paper[1]} |')
+            out.append(f'| {protocol} | {label} | {decode}{" 10" if decode == "beam" else ""} | '
+                       f'{plan.pct(s)} | {plan.pct(m)} | {paper[0]} | {paper[1]} |')
     out += ['', 'Every member alone (greedy, single-sentence), mean ± sd over the members: ' + ', '.join(
         f'{p} {100 * mean(a):.2f} ± {100 * sd(a):.2f} (min {100 * min(a):.2f}, max {100 * max(a):.2f})'
         for p, a in results['member_accuracy'].items()) + '.', '']
@@ -171,25 +163,25 @@ def render(results, models='models'):
     for protocol in measured(results):
         for decode in ('greedy', 'beam'):
             a, b = (find(results, protocol, 'multi', decode, None, st)['accuracy']
-                    for st in (MAIN_START, OTHER_START))
-            out.append(f'| {protocol} | {decode}{" 10" if decode == "beam" else ""} | {pct(a)} | {pct(b)} | '
-                       f'{PAPER[(protocol, decode)][1]} |')
+                    for st in (plan.MAIN_START, plan.OTHER_START))
+            out.append(f'| {protocol} | {decode}{" 10" if decode == "beam" else ""} | {plan.pct(a)} | '
+                       f'{plan.pct(b)} | {PAPER[(protocol, decode)][1]} |')
     out += ['', '## 3. Table 3: fraction within d halls of the goal (vDev, beam 10, ensemble)', '',
             '| task | | d = 0 | d = 1 | d = 2 | d = 3 |', '|---|---|---|---|---|---|']
-    for task in TASKS:
+    for task in plan.TASKS:
         if 'vdev' in measured(results):
             within = find(results, 'vdev', task, 'beam', None)['within']
-            out.append(f'| {task} | ours | ' + ' | '.join(pct(within[str(d)]) for d in range(4)) + ' |')
+            out.append(f'| {task} | ours | ' + ' | '.join(plan.pct(within[str(d)]) for d in range(4)) + ' |')
         out.append(f'| {task} | paper | ' + ' | '.join(f'{v:.2f}' for v in PAPER_WITHIN[task]) + ' |')
     out += ['', prose.WITHIN, '',
             '## 4. Per test map (beam 10, ensemble)', '',
             '| protocol | task | ' + ' | '.join(MAPS) + ' | all |', '|---|---|' + '---|' * (len(MAPS) + 1)]
     for protocol in measured(results):
-        for task in TASKS:
+        for task in plan.TASKS:
             r = find(results, protocol, task, 'beam', None)
             out.append(f'| {protocol} | {task} | ' + ' | '.join(
-                f'{pct(r["per_map"][m]["accuracy"])} (n={r["per_map"][m]["n"]})' for m in MAPS
-                if m in r['per_map']) + f' | {pct(r["accuracy"])} (n={r["n"]}) |')
+                f'{plan.pct(r["per_map"][m]["accuracy"])} (n={r["per_map"][m]["n"]})' for m in MAPS
+                if m in r['per_map']) + f' | {plan.pct(r["accuracy"])} (n={r["n"]}) |')
     out += [''] + table2(results, models) + [''] + figures_section(results.get('figures', []))
     out += ['', '## 7. Shipped models and training', '',
             '| folder | members | train / selection sentences | chosen epochs | selection-set accuracy '
@@ -213,10 +205,10 @@ def render(results, models='models'):
             prose.PROTOCOLS, '', prose.TASKS, '',
             '## 8. Commands', '', '| measurement | command | seconds |', '|---|---|---|']
     for r in results['runs']:
-        where = f' start={r["start"]}' if r.get('start') not in (None, MAIN_START) else ''
+        where = f' start={r["start"]}' if r.get('start') not in (None, plan.MAIN_START) else ''
         where += f' lang={r["lang"]}' if r.get('lang', 'en') != 'en' else ''
         out.append(f'| {r["protocol"]} {r["task"]} {r["decode"]} members={r["members"] or "all"}{where}: '
-                   f'{pct(r["accuracy"])} | `{r["command"]}` | {r["seconds"]:.0f} |')
+                   f'{plan.pct(r["accuracy"])} | `{r["command"]}` | {r["seconds"]:.0f} |')
     return '\n'.join(out) + '\n'
 
 
@@ -226,16 +218,14 @@ def robustness_section(results):
             for r in results.get('robustness', [])}
     if not runs:
         return []
-    out = ['', '### 1b. From any start heading (vDev, whole ensembles)', '',
-           prose.START_HEADINGS, '',
-           '| start heading | single, greedy | single, beam 10 | unknown-start sentences, beam 10 | '
-           '... naming a landmark | ... naming nothing | strict multi, beam 10 |',
-           '|---|---|---|---|---|---|---|']
+    out = section('### 1b. From any start heading (vDev, whole ensembles)', prose.START_HEADINGS,
+                  'start heading', 'single, greedy', 'single, beam 10', 'unknown-start sentences, beam 10',
+                  '... naming a landmark', '... naming nothing', 'strict multi, beam 10')
 
     def cell(r, n=False):
         if r is None:
             return '–'
-        return f'{pct(r["accuracy"])} ± {pct(r["stderr"])}' + (f' (n={r["n"]})' if n else '')
+        return f'{plan.pct(r["accuracy"])} ± {plan.pct(r["stderr"])}' + (f' (n={r["n"]})' if n else '')
 
     wanted = (('single', 'greedy', 'all', None, False), ('single', 'beam', 'all', None, False),
               ('multi', 'beam', 'all', 'gold', False))
@@ -247,13 +237,14 @@ def robustness_section(results):
         out.append(f'| {h} | {cell(g)} | {cell(b)} | ' + ' | '.join(split) + f' | {cell(m)} |')
     g, b, m = (r['mean_over_headings'] if r else {} for r in (greedy, beam, multi))
     means = [g.get('accuracy'), b.get('accuracy'), *(b.get(k) for k in groups), m.get('accuracy')]
-    out.append('| **mean of the four** | ' + ' | '.join(map(pct, means)) + ' |')
+    out.append('| **mean of the four** | ' + ' | '.join(map(plan.pct, means)) + ' |')
     beam, multi_spoken = (runs.get((t, 'beam', 'all', seg, True)) for t, seg in (('single', None),
                                                                                 ('multi', 'gold')))
     if beam and multi_spoken:
         b, m = beam['mean_over_headings'], multi_spoken['mean_over_headings']
         means = [b.get('accuracy'), *(b.get(k) for k in groups), m.get('accuracy')]
-        out.append('| **mean of the four, + speaker reranking** | | ' + ' | '.join(map(pct, means)) + ' |')
+        out.append('| **mean of the four, + speaker reranking** | | '
+                   + ' | '.join(map(plan.pct, means)) + ' |')
     planner = runs.get(('multi', 'beam', 'convention', 'planner', False))
     if planner and multi:
         gold = multi['headings']['convention']
@@ -281,7 +272,7 @@ def table2(results, models):
             entry = entries.get(a.key, {})
             folds = entry.get('folds', {})
             entry['members'] = '/'.join(str(folds[m]['members']) for m in MAPS if m in folds) or '–'
-        runs = {(r['task'], r.get('start') or MAIN_START): r['accuracy'] for r in entry.get('runs', [])
+        runs = {(r['task'], r.get('start') or plan.MAIN_START): r['accuracy'] for r in entry.get('runs', [])
                 if r['decode'] == 'beam' and r['members'] is None}
         if not runs:
             missing = [m for m, st in entry.get('status', {}).items() if st != 'checkpoints']
@@ -291,8 +282,8 @@ def table2(results, models):
             continue
         alone = entry.get('member_accuracy') or []
         spread = f'{100 * mean(alone):.2f} ± {100 * sd(alone):.2f}' if alone else '–'
-        cells = [pct(runs.get(k)) for k in (('single', MAIN_START), ('multi', MAIN_START),
-                                            ('multi', OTHER_START))]
+        cells = [plan.pct(runs.get(k)) for k in (('single', plan.MAIN_START), ('multi', plan.MAIN_START),
+                                            ('multi', plan.OTHER_START))]
         out.append(f'| {a.label} | {entry["members"]} | {cells[0]} | {spread} | {cells[1]} | {cells[2]} | '
                    f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
     out += ['', prose.ABLATIONS]

@@ -8,17 +8,8 @@ from rclpy.context import Context
 from std_msgs.msg import String
 
 from law_nav import wire
+from law_nav_sim import interface
 from law_nav_sim.client import TIMEOUT, SimClient
-from law_nav_sim.interface import (
-    ACTION,
-    ACTION_BACKLOG,
-    EVERY_OBSERVATION,
-    INSTRUCTION,
-    OBSERVATION,
-    OUTCOME,
-    publisher,
-    subscription,
-)
 
 
 class PlannerClient(SimClient):
@@ -33,13 +24,14 @@ class PlannerClient(SimClient):
         self.outcomes = {}    # id -> outcome dict
         self.actions = []     # every action word seen on /action
         self.on_observation = on_observation
-        self.instruction_pub = publisher(self, String, INSTRUCTION)
-        self.outcome_sub = subscription(self, String, OUTCOME, self._on_outcome)
+        self.instruction_pub = interface.publisher(self, String, interface.INSTRUCTION)
+        self.outcome_sub = interface.subscription(self, String, interface.OUTCOME, self._on_outcome)
         # every action of a burst, as the sim takes them (depth 10 kept only the last 10 of 55)
-        self.action_sub = subscription(self, String, ACTION, self._on_action, ACTION_BACKLOG)
+        self.action_sub = interface.subscription(self, String, interface.ACTION, self._on_action,
+                                                 interface.ACTION_BACKLOG)
         if on_observation:   # every observation, even when callbacks fall behind
-            subscription(self, String, OBSERVATION, lambda m: on_observation(json.loads(m.data)),
-                         EVERY_OBSERVATION)
+            interface.subscription(self, String, interface.OBSERVATION,
+                                   lambda m: on_observation(json.loads(m.data)), interface.EVERY_OBSERVATION)
 
     def _on_outcome(self, msg):
         outcome = json.loads(msg.data)

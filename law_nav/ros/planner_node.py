@@ -30,19 +30,7 @@ from law_nav.model_files import ModelError, package_folders, training_maps
 from law_nav.planner.jobs import count
 from law_nav.planner.settings import Settings
 from law_nav.planner.worker import Planner
-from law_nav_sim import rviz
-from law_nav_sim.interface import (
-    ACTION,
-    DIAGNOSTICS,
-    DIAGNOSTICS_PERIOD,
-    EVERY_OBSERVATION,
-    INSTRUCTION,
-    OBSERVATION,
-    OUTCOME,
-    PLAN,
-    publisher,
-    subscription,
-)
+from law_nav_sim import interface, rviz
 from law_nav_sim.node_main import run_node
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
@@ -114,8 +102,8 @@ class PlannerNode(LifecycleNode):
         self.active, self.served, self.failure = False, 0, None
         self.steps = StepTimer()
         self._endpoints = []
-        self.diagnostics_pub = publisher(self, DiagnosticArray, DIAGNOSTICS)
-        self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        self.diagnostics_pub = interface.publisher(self, DiagnosticArray, interface.DIAGNOSTICS)
+        self.create_timer(interface.DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._raise = autostart   # a failed configure at start-up raises instead of logging
         if autostart:
             if self.trigger_configure() != SUCCESS:
@@ -151,12 +139,13 @@ class PlannerNode(LifecycleNode):
                 self.get_logger().error(f'configure failed: {e}')
             return FAILURE
         self.policy = policy
-        self.action_pub = publisher(self, String, ACTION)
-        self.outcome_pub = publisher(self, String, OUTCOME)
-        self.plan_pub = publisher(self, PathMsg, PLAN)
+        self.action_pub = interface.publisher(self, String, interface.ACTION)
+        self.outcome_pub = interface.publisher(self, String, interface.OUTCOME)
+        self.plan_pub = interface.publisher(self, PathMsg, interface.PLAN)
         self._endpoints = [self.action_pub, self.outcome_pub, self.plan_pub,
-                           subscription(self, String, OBSERVATION, self._on_observation, EVERY_OBSERVATION),
-                           subscription(self, String, INSTRUCTION, self._on_instruction)]
+                           interface.subscription(self, String, interface.OBSERVATION, self._on_observation,
+                                                  interface.EVERY_OBSERVATION),
+                           interface.subscription(self, String, interface.INSTRUCTION, self._on_instruction)]
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
         self.get_logger().info(f'ready: model {self.model} ({policy.model.members} members, '

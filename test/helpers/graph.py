@@ -44,6 +44,14 @@ def client(sim=True):
 
 
 @contextmanager
+def running(model, *params, sim=()):
+    """A sim (with ``sim`` parameters), a planner on ``model`` with ``params`` and a client matched
+    with both: yields (sim, planner, client)."""
+    with sim_process(*sim) as sim_child, planner_process(model, *params) as planner, client() as c:
+        yield sim_child, planner, c
+
+
+@contextmanager
 def paused(process):
     """SIGSTOP a subprocess (it stops answering, its DDS state intact); SIGCONT afterwards."""
     os.kill(process.proc.pid, signal.SIGSTOP)
@@ -51,6 +59,29 @@ def paused(process):
         yield
     finally:
         os.kill(process.proc.pid, signal.SIGCONT)
+
+
+@contextmanager
+def frozen_sim(c):
+    """A sim that answers the warm-up, then is SIGSTOPped with instruction A's first action (go
+    forward) unanswered; the sim is killed when the block ends."""
+    with sim_process() as sim:
+        c.wait_ready(TIMEOUT)
+        seq = warm_up(c)
+        os.kill(sim.proc.pid, signal.SIGSTOP)
+        first_action_of(c, 'go forward', 'A', min_seq=seq)
+        yield sim
+        sim.proc.kill()
+        sim.proc.wait()
+
+
+@contextmanager
+def waiting_on_a(c, sim, seq):
+    """Pause ``sim`` and send instruction A (go forward, after the reset ``seq``): in the block,
+    A's first action is on /action and unanswered, so the planner is busy with A."""
+    with paused(sim):
+        first_action_of(c, 'go forward', 'A', min_seq=seq)
+        yield
 
 
 def only_one_sim(c):

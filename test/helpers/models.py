@@ -45,16 +45,23 @@ def made_once(save, name):
     return made
 
 
+def preferring(second, members):
+    """A zeroed model whose output bias prefers forward (20), then ``second`` (10)."""
+    model = zeroed(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    with torch.no_grad():
+        model.L0.bias[..., ACTIONS.index('forward')] = 20.0
+        model.L0.bias[..., ACTIONS.index(second)] = 10.0
+    return model
+
+
 def save_walker(folder, members=2):
     """A real LAW checkpoint whose weights walk forward until blocked, then stop.
 
     All weights are zero except the output bias (forward 20, stop 10) and one feature path that
     adds 30 to stop when forward is blocked: greedy and beam search both walk to the wall.
     """
-    model = zeroed(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
+    model = preferring('stop', members)
     with torch.no_grad():
-        model.L0.bias[..., ACTIONS.index('forward')] = 20.0
-        model.L0.bias[..., ACTIONS.index('stop')] = 10.0
         model.E.weight[:, BLOCKED, 0] = 30.0
         model.L0.weight[:, 0, ACTIONS.index('stop')] = 1.0
     return save_members(folder, model, Vocabulary(WORDS))
@@ -65,11 +72,7 @@ def save_wanderer(folder, members=2):
 
     Output bias forward 20, right 10, nothing else: every sentence runs to max_steps.
     """
-    model = zeroed(Config(vocab_size=len(WORDS) + 2, emb=8, hidden=8), members)
-    with torch.no_grad():
-        model.L0.bias[..., ACTIONS.index('forward')] = 20.0
-        model.L0.bias[..., ACTIONS.index('right')] = 10.0
-    return save_members(folder, model, Vocabulary(WORDS))
+    return save_members(folder, preferring('right', members), Vocabulary(WORDS))
 
 
 wanderer = made_once(save_wanderer, 'wanderer')
@@ -84,10 +87,15 @@ def held_out_model():
     shipped = REPO / 'models' / 'vdev' / HELD_OUT
     if any(shipped.glob('member-*.pt')):
         return shipped
-    out = Path(tempfile.mkdtemp(prefix='law_nav_tiny_'))
-    subprocess.run([*LAW_NAV, 'train', '--protocol', 'vdev',
-                    '--held-out', HELD_OUT, '--members', '2', '--epochs', '5', '--hidden', '32',
-                    '--emb', '32', '--limit', '1500', '--quiet', '--out', str(out)],
+    return trained_here('law_nav_tiny_', '--epochs', '5', '--limit', '1500')
+
+
+def trained_here(prefix, *options):
+    """A model folder trained by ``law-nav train`` in a new temporary folder: vDev with HELD_OUT
+    held out, 2 members, hidden and embedding size 32, and ``options``."""
+    out = Path(tempfile.mkdtemp(prefix=prefix))
+    subprocess.run([*LAW_NAV, 'train', '--protocol', 'vdev', '--held-out', HELD_OUT, '--members', '2',
+                    '--hidden', '32', '--emb', '32', *options, '--quiet', '--out', str(out)],
                    check=True, cwd=REPO, timeout=900, capture_output=True)
     return out
 
@@ -102,12 +110,7 @@ def mandarin_model(which):
     or None while it has no member files."""
     if which == 'shipped':
         return MANDARIN if any(MANDARIN.glob('member-*.pt')) else None
-    out = Path(tempfile.mkdtemp(prefix='law_nav_tiny_zh_'))
-    subprocess.run([*LAW_NAV, 'train', '--lang', 'zh', '--protocol', 'vdev',
-                    '--held-out', HELD_OUT, '--members', '2', '--epochs', '4', '--hidden', '32',
-                    '--emb', '32', '--limit', '400', '--quiet', '--out', str(out)],
-                   check=True, cwd=REPO, timeout=900, capture_output=True)
-    return out
+    return trained_here('law_nav_tiny_zh_', '--lang', 'zh', '--epochs', '4', '--limit', '400')
 
 
 READER_WORDS = ['go', 'forward', 'walk', 'left', 'right', 'turn', 'to', 'the', 'lamp']
