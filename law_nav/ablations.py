@@ -17,6 +17,7 @@ from law_nav.folds import FOLD_FILE
 
 FOLDER = 'ablations'
 FULL = 'full'
+MEMBERS = 5      # the ablations' ensemble size per fold (the full model ships 10)
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,11 @@ def status(models, ablation):
         out[name] = 'checkpoints' if any(fold.glob('member-*.pt')) else \
             'log' if (fold / 'train.jsonl').exists() else 'missing'
     return out
+
+
+def sizes(models, ablation):
+    """The member counts of ``ablation``'s folds that hold checkpoints (a set)."""
+    return {n for name in MAPS if (n := len(list((folder(models, ablation) / name).glob('member-*.pt'))))}
 
 
 def recipe(models, name):

@@ -19,7 +19,7 @@ def fit(out, *switches, verb='train'):
 @needs_corpus
 def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     models = tmp_path / 'models'
-    fit(models / 'vdev')
+    fit(models / 'vdev', '--members', '3')
     fit(models / 'vdev-speaker', '--patience', '1', verb='train-speaker')
     (models / 'vtest').symlink_to(models / 'vdev')
     fit(models / 'ablations' / 'no-aligner', '--aligner', 'none')
@@ -44,16 +44,27 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     assert 'not trained yet' not in rows['Full model'] and 'not trained yet' not in \
         rows['No aligner (uniform attention)']
     assert '68.05 | 25.04 |' in rows['No aligner (uniform attention)'] and ' ± ' in rows['Full model']
+    assert rows['Full model'].startswith('| Full model | 3 | ')                  # and at the ablations' size
+    assert rows['Full model, its first 2 members'].startswith('| Full model, its first 2 members | 2 | ')
     for label in ('High-level aligner (attention over h_j only)', 'Unidirectional encoder',
                   'No encoder (attention over the word embeddings)'):
         assert 'not trained yet' in rows[label]
     commands = [line for line in text.splitlines() if line.startswith('law-nav train ')]
-    recipe = '--members 2 --epochs 2 --hidden 16 --emb 16'                # the full model's own
-    assert len(commands) == 9 and all(recipe in c and '--limit 40' in c for c in commands)
-    assert f'--protocol vdev --held-out jelly {recipe} --encoder uni --limit 40 --out ' \
-           f'{models}/ablations/uni-encoder/jelly --quiet' in text       # the folds still missing ...
-    assert f'{models}/ablations/uni-encoder/grid --quiet' in text     # ... and the one without models
-    assert not any('no-aligner' in c for c in commands)                # trained: no command
+    recipe = '--epochs 2 --hidden 16 --emb 16'                # the full model's own, 5 members
+    to_train, trained = commands[:9], commands[9:]
+    fresh = [c for c in to_train if 'uni-encoder/grid' not in c]    # never trained: 5 members
+    assert len(fresh) == 8 and all(recipe in c and '--limit 40' in c and '--members 5' in c for c in fresh)
+    assert f'law-nav train --protocol vdev --held-out jelly --members 5 {recipe} --encoder uni --limit 40 ' \
+           f'--out {models}/ablations/uni-encoder/jelly --quiet' in to_train   # the folds still missing ...
+    # ... and the one whose checkpoints are gone, as its fold.json records it
+    assert set(to_train) - set(fresh) == {trained[-1]}
+    assert not any('no-aligner' in c for c in to_train)
+    # the trained folds, each as its fold.json records it: no-aligner's three and the log-only one
+    assert [c.split(' --out ')[1] for c in trained] == [
+        f'{models}/ablations/{k}/{m} --quiet' for k, m in [('no-aligner', 'grid'), ('no-aligner', 'jelly'),
+                                                          ('no-aligner', 'l'), ('uni-encoder', 'grid')]]
+    assert all(f'--protocol vdev --held-out {m} --members 2 {recipe} --aligner none' in c
+               for c, m in zip(trained, corpus.MAPS))
     results = json.loads(raw.read_text())
     spoken = [r for r in results['runs'] if 'speaker' in r]
     assert [(r['protocol'], r['task']) for r in spoken] == [('vdev', 'single'), ('vdev', 'multi')]
@@ -63,6 +74,9 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     entry = results['ablations']['no-aligner']
     assert entry['status'] == {m: 'checkpoints' for m in corpus.MAPS} and len(entry['runs']) == 3
     assert len(entry['member_accuracy']) == 2 and entry['folds']['grid']['differs'] == {}
+    full = results['ablations']['full']['runs']      # the full model at the ablations' size
+    assert [(r['members'], r['task']) for r in full] == [(2, 'single'), (2, 'multi'), (2, 'multi')]
+    assert all('--members 2' in r['command'] for r in full)
     assert results['ablations']['uni-encoder']['status']['grid'] == 'log'
     files = {f['file'].split('/')[-1] for f in results['figures']}
     assert {'learning-curves-vdev.png', 'learning-curves-ablations-no-aligner.png'} <= files

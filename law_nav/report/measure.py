@@ -96,6 +96,11 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
                if set(ablations.status(models, a).values()) == {'checkpoints'}]
     todo += [(str(models), ablation_protocol(a), t, 'beam', None, limit, st, 'en', False)
              for a in present for t, st in ABLATION_RUNS]
+    full = ablations.ABLATIONS[0]    # and the full model cut to the ablations' ensemble size
+    cut = {n for a in present for n in ablations.sizes(models, a) if n > 1} - ablations.sizes(models, full) \
+        if trained(Path(models) / 'vdev') else set()
+    todo += [(str(models), 'vdev', t, 'beam', n, limit, st, 'en', False)
+             for n in sorted(cut) for t, st in ABLATION_RUNS]
     runs = [r for r in (previous or {}).get('runs', []) if r['protocol'] not in protocols]
     alone = {p: a for p, a in (previous or {}).get('member_accuracy', {}).items() if p not in protocols}
     abl = {}
@@ -108,9 +113,9 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
             progress(f'{r["protocol"]} {r["lang"]} {r["task"]} {r["decode"]} members={r["members"] or "all"} '
                      f'start={r["start"]}{" +speaker" if "speaker" in r else ""}: '
                      f'{pct(r["accuracy"])} ({r["seconds"]:.0f}s)')
-            if r['protocol'] in PROTOCOLS:
+            if r['protocol'] in PROTOCOLS and r['members'] in (None, 1):
                 runs.append(r)
-            else:
+            else:   # an ablation's, or the full model's at an ablation's size
                 abl.setdefault(r['protocol'], []).append(r)
     alone.update({p: evaluate.member_accuracies(Path(models) / p, MAPS, limit) for p in protocols})
     table2 = measure_ablations(models, present, abl, limit, previous)
@@ -152,18 +157,21 @@ def ablation_protocol(ablation):
 def measure_ablations(models, present, runs, limit, previous=None):
     """{key: entry} of Table 2: evaluated ``present`` ablations, the others from ``previous``.
 
-    An entry has ``status`` ({map: checkpoints | log | missing}), ``folds`` (what each fold's
+    The full model's entry holds its runs cut to the ablations' ensemble size (``--members N``). An
+    ablation's entry has ``status`` ({map: checkpoints | log | missing}), ``folds`` (what each fold's
     fold.json says: members, chosen epochs, options) and, once evaluated, ``runs``,
     ``member_accuracy`` and ``measured``.
     """
-    out = {}
+    now = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+    out = {ablations.FULL: {'runs': runs['vdev'], 'measured': now} if 'vdev' in runs else
+           (previous or {}).get('ablations', {}).get(ablations.FULL, {})}
     for a in ablations.ABLATIONS[1:]:
         entry = dict((previous or {}).get('ablations', {}).get(a.key, {}))
         if a in present:
             entry = {'runs': runs.get(ablation_protocol(a), []),
                      'member_accuracy': evaluate.member_accuracies(Path(models) / ablation_protocol(a),
                                                                    MAPS, limit),
-                     'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()), 'limit': limit}
+                     'measured': now, 'limit': limit}
         entry['status'] = ablations.status(models, a)
         entry['folds'] = {}
         for name in MAPS:
@@ -185,5 +193,8 @@ def recipe_differences(models, ablation, name):
     skip = {k for k, _ in ablation.switches} | {'members', 'threads'}
     theirs = mine['options']
     default = {a.dest: a.default for a in train.options()._actions}   # an option newer than a record
-    return {k: theirs.get(k, default.get(k)) for k in sorted(set(theirs) | set(full))
-            if k not in skip and theirs.get(k, default.get(k)) != full.get(k, default.get(k))}
+
+    def value(options, k):   # an option newer than a record: its default; one since removed: off
+        return options.get(k, default.get(k)) if k in default else options.get(k) or None
+    return {k: value(theirs, k) for k in sorted(set(theirs) | set(full))
+            if k not in skip and value(theirs, k) != value(full, k)}

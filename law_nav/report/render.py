@@ -262,30 +262,37 @@ def table2(results, models):
            'multi, strict (the paragraph path\'s start) | multi from the first sentence\'s start | '
            'paper single | paper multi |', '|---|---|---|---|---|---|---|---|']
     entries, untrained = results.get('ablations', {}), []
+    full_alone = results['member_accuracy'].get('vdev') or []
     for a in ablations.ABLATIONS:
         if a.key == ablations.FULL:
-            entry = {'runs': [r for r in results['runs']
-                              if r['protocol'] == 'vdev' and r.get('lang', 'en') == 'en'],
-                     'member_accuracy': results['member_accuracy'].get('vdev'),
-                     'members': results_members(results, 'vdev')}
+            entry = {'runs': [r for r in results['runs'] if r['protocol'] == 'vdev'
+                              and r.get('lang', 'en') == 'en' and r['members'] is None],
+                     'member_accuracy': full_alone, 'members': results_members(results, 'vdev')}
+            cut = sorted({r['members'] for r in entries.get(a.key, {}).get('runs', [])})
+            rows = [(a.label, entry)] + [
+                (f'{a.label}, its first {n} members', {
+                    'runs': [r for r in entries[a.key]['runs'] if r['members'] == n],
+                    'member_accuracy': full_alone[:n], 'members': n}) for n in cut]
         else:
             entry = entries.get(a.key, {})
             folds = entry.get('folds', {})
             entry['members'] = '/'.join(str(folds[m]['members']) for m in MAPS if m in folds) or '–'
-        runs = {(r['task'], r.get('start') or plan.MAIN_START): r['accuracy'] for r in entry.get('runs', [])
-                if r['decode'] == 'beam' and r['members'] is None}
-        if not runs:
-            missing = [m for m, st in entry.get('status', {}).items() if st != 'checkpoints']
-            untrained.append((a, missing))
-            out.append(f'| {a.label} | {entry["members"]} | not trained yet | | | | '
+            rows = [(a.label, entry)]
+        for label, entry in rows:
+            runs = {(r['task'], r.get('start') or plan.MAIN_START): r['accuracy']
+                    for r in entry.get('runs', []) if r['decode'] == 'beam' and 'speaker' not in r}
+            if not runs:
+                missing = [m for m, st in entry.get('status', {}).items() if st != 'checkpoints']
+                untrained.append((a, missing))
+                out.append(f'| {label} | {entry["members"]} | not trained yet | | | | '
+                           f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
+                continue
+            alone = entry.get('member_accuracy') or []
+            spread = f'{100 * mean(alone):.2f} ± {100 * sd(alone):.2f}' if alone else '–'
+            cells = [plan.pct(runs.get(k)) for k in (('single', plan.MAIN_START), ('multi', plan.MAIN_START),
+                                                     ('multi', plan.OTHER_START))]
+            out.append(f'| {label} | {entry["members"]} | {cells[0]} | {spread} | {cells[1]} | {cells[2]} | '
                        f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
-            continue
-        alone = entry.get('member_accuracy') or []
-        spread = f'{100 * mean(alone):.2f} ± {100 * sd(alone):.2f}' if alone else '–'
-        cells = [plan.pct(runs.get(k)) for k in (('single', plan.MAIN_START), ('multi', plan.MAIN_START),
-                                            ('multi', plan.OTHER_START))]
-        out.append(f'| {a.label} | {entry["members"]} | {cells[0]} | {spread} | {cells[1]} | {cells[2]} | '
-                   f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
     out += ['', prose.ABLATIONS]
     differs = [(a, m, d) for a in ablations.ABLATIONS[1:]
                for m, f in entries.get(a.key, {}).get('folds', {}).items() if (d := f.get('differs'))]
@@ -296,6 +303,10 @@ def table2(results, models):
         out += ['', prose.NOT_TRAINED, '', '```']
         out += [train_command(models, a, m) for a, missing in untrained for m in missing]
         out += ['```']
+    done = [(a, m) for a in ablations.ABLATIONS[1:] for m in MAPS
+            if ablations.fold_record(ablations.folder(models, a) / m) is not None]
+    if done:
+        out += ['', prose.TRAINED, '', '```'] + [train_command(models, a, m) for a, m in done] + ['```']
     return out
 
 
@@ -325,14 +336,17 @@ def sd(xs):
     return (sum((x - m) ** 2 for x in xs) / max(len(xs) - 1, 1)) ** 0.5
 
 
-def train_command(models, ablation, name, members=None):
+def train_command(models, ablation, name, members=ablations.MEMBERS):
     """The ``law-nav train`` command for fold ``name`` of ``ablation``.
 
-    It is the full model's recipe with the ablation's switches (and ``members`` if given).
+    Once trained, the options its fold.json records; else the full model's recipe with the
+    ablation's switches and ``members``.
     """
+    out = ablations.folder(models, ablation) / name
+    record = ablations.fold_record(out)
+    if record is not None:
+        return 'law-nav train ' + ' '.join(ablations.flags(train.options(), record['options'], out))
     options = ablations.recipe(models, name) or {'protocol': 'vdev', 'held_out': name}
     options.update(dict(ablation.switches))
-    if members:
-        options['members'] = members
-    out = ablations.folder(models, ablation) / name
+    options['members'] = members
     return 'law-nav train ' + ' '.join(ablations.flags(train.options(), options, out))
