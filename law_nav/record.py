@@ -32,7 +32,8 @@ from law_nav_sim.episode import pose_dict
 from law_nav_sim.interface import EPISODE, publisher
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
-ANSWER = 60.0      # seconds for any single answer once running (the planner reports its own timeouts)
+ANSWER = 120.0     # seconds for any single answer once running (the planner reports its own timeouts;
+                   # a multi-sentence outcome took over 60 s on 2 cores shared with a training)
 CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang')   # a resumed run shares these
 DEFAULTS = {'lang': 'en'}    # what episodes recorded before a key existed meant
 
