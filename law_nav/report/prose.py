@@ -74,7 +74,9 @@ AS_SENT = ('Multi as a user sends it (the paragraph\'s own text split by the pla
 
 ABLATIONS = ('Each ablation is the full model\'s vDev recipe with one switch of `law-nav train` changed '
              '(`--aligner high`, `--aligner none`, `--encoder uni`, `--encoder none`), trained on the same '
-             'folds and validation splits; "members alone" is each member\'s greedy single-sentence '
+             'folds and validation splits. The full model is also measured cut to the ablations\' '
+             'ensemble size (its first N members, `law-nav evaluate --members N`), so that rows compare '
+             'ensembles of one size. "Members alone" is each member\'s greedy single-sentence '
              'accuracy, so a difference between two rows smaller than about two of their standard '
              'deviations is within the seed spread. Their checkpoints do not ship (`.gitignore`); their '
              '`train.jsonl` and `fold.json` do, and `law-nav report` evaluates an ablation whenever all '
