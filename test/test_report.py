@@ -6,6 +6,7 @@ from conftest import needs_corpus
 from PIL import Image
 
 from law_nav import ablations, cli, corpus
+from law_nav.report import plan, render
 
 TINY = ['--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16', '--emb', '16', '--quiet']
 
@@ -14,6 +15,15 @@ def fit(out, *switches, verb='train'):
     for name in corpus.MAPS:
         assert cli.main([verb, '--protocol', 'vdev', '--held-out', name, '--out', str(out / name), *TINY,
                            *switches]) == 0
+
+
+def test_a_row_against_the_full_model_of_its_size_in_points_and_in_seed_spread():
+    single, strict = ('single', plan.MAIN_START), ('multi', plan.MAIN_START)
+    row = ({single: 0.60, strict: 0.20}, [0.55, 0.57, 0.59])           # members' sd 0.02
+    full = ({single: 0.65, strict: 0.26}, [0.60, 0.62, 0.64])
+    assert render.against(row, full) == '-5.00 / -6.00; -5.00 (-2.5 sd)'
+    assert render.against((row[0], [0.5, 0.5]), (full[0], [0.5, 0.5])) == '-5.00 / -6.00; +0.00'
+    assert render.against(({single: 0.6}, []), full) == '-5.00 / –'
 
 
 @needs_corpus
@@ -77,6 +87,9 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     full = results['ablations']['full']['runs']      # the full model at the ablations' size
     assert [(r['members'], r['task']) for r in full] == [(2, 'single'), (2, 'multi'), (2, 'multi')]
     assert all('--members 2' in r['command'] for r in full)
+    single = 100 * (entry['runs'][0]['accuracy'] - full[0]['accuracy'])   # the row against the cut full model
+    assert f' | {single:+.2f} / ' in rows['No aligner (uniform attention)']
+    assert ' | – | 69.98 |' in rows['Full model']
     assert results['ablations']['uni-encoder']['status']['grid'] == 'log'
     files = {f['file'].split('/')[-1] for f in results['figures']}
     assert {'learning-curves-vdev.png', 'learning-curves-ablations-no-aligner.png'} <= files

@@ -78,7 +78,9 @@ ABLATIONS = ('Each ablation is the full model\'s vDev recipe with one switch of 
              'ensemble size (its first N members, `law-nav evaluate --members N`), so that rows compare '
              'ensembles of one size. "Members alone" is each member\'s greedy single-sentence '
              'accuracy, so a difference between two rows smaller than about two of their standard '
-             'deviations is within the seed spread. Their checkpoints do not ship (`.gitignore`); their '
+             'deviations is within the seed spread. "Against the full model of its size" subtracts the full '
+             'model with as many members per fold, and gives the members\' difference also in units of '
+             'their pooled standard deviation. Their checkpoints do not ship (`.gitignore`); their '
              '`train.jsonl` and `fold.json` do, and `law-nav report` evaluates an ablation whenever all '
              'its checkpoints are present, else it keeps the numbers of its previous run '
              '(docs/results.json).')

@@ -260,8 +260,9 @@ def table2(results, models):
     out = ['## 5. Table 2: model-component ablations (vDev, beam 10, whole ensembles)', '',
            '| model | members per fold | single | members alone (greedy single), mean ± sd | '
            'multi, strict (the paragraph path\'s start) | multi from the first sentence\'s start | '
-           'paper single | paper multi |', '|---|---|---|---|---|---|---|---|']
-    entries, untrained = results.get('ablations', {}), []
+           'against the full model of its size: single / strict multi; members alone (in their pooled sd) | '
+           'paper single | paper multi |', '|---|---|---|---|---|---|---|---|---|']
+    entries, untrained, full_of_size = results.get('ablations', {}), [], {}
     full_alone = results['member_accuracy'].get('vdev') or []
     for a in ablations.ABLATIONS:
         if a.key == ablations.FULL:
@@ -284,15 +285,21 @@ def table2(results, models):
             if not runs:
                 missing = [m for m, st in entry.get('status', {}).items() if st != 'checkpoints']
                 untrained.append((a, missing))
-                out.append(f'| {label} | {entry["members"]} | not trained yet | | | | '
+                out.append(f'| {label} | {entry["members"]} | not trained yet | | | | | '
                            f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
                 continue
             alone = entry.get('member_accuracy') or []
             spread = f'{100 * mean(alone):.2f} ± {100 * sd(alone):.2f}' if alone else '–'
             cells = [plan.pct(runs.get(k)) for k in (('single', plan.MAIN_START), ('multi', plan.MAIN_START),
                                                      ('multi', plan.OTHER_START))]
+            if a.key == ablations.FULL:
+                full_of_size[entry['members']], versus = (runs, alone), '–'
+            else:
+                sizes = {f['members'] for f in entry.get('folds', {}).values()}
+                full = full_of_size.get(sizes.pop()) if len(sizes) == 1 else None
+                versus = against((runs, alone), full) if full else '–'
             out.append(f'| {label} | {entry["members"]} | {cells[0]} | {spread} | {cells[1]} | {cells[2]} | '
-                       f'{a.paper[0]:.2f} | {a.paper[1]:.2f} |')
+                       f'{versus} | {a.paper[0]:.2f} | {a.paper[1]:.2f} |')
     out += ['', prose.ABLATIONS]
     differs = [(a, m, d) for a in ablations.ABLATIONS[1:]
                for m, f in entries.get(a.key, {}).get('folds', {}).items() if (d := f.get('differs'))]
@@ -308,6 +315,22 @@ def table2(results, models):
     if done:
         out += ['', prose.TRAINED, '', '```'] + [train_command(models, a, m) for a, m in done] + ['```']
     return out
+
+
+def against(row, full):
+    """A Table 2 row minus the full model of its size (each a (runs, members alone) pair), in points.
+
+    The members' difference is also given in their pooled standard deviation (the seed spread).
+    """
+    (runs, alone), (full_runs, full_alone) = row, full
+    keys = (('single', plan.MAIN_START), ('multi', plan.MAIN_START))
+    single, multi = (f'{100 * (runs[k] - full_runs[k]):+.2f}' if k in runs and k in full_runs else '–'
+                     for k in keys)
+    if not (alone and full_alone):
+        return f'{single} / {multi}'
+    gap, pooled = mean(alone) - mean(full_alone), ((sd(alone) ** 2 + sd(full_alone) ** 2) / 2) ** 0.5
+    spread = f' ({gap / pooled:+.1f} sd)' if pooled else ''
+    return f'{single} / {multi}; {100 * gap:+.2f}{spread}'
 
 
 def figures_section(figures):
