@@ -85,8 +85,7 @@ ABLATIONS = ('Each ablation is the full model\'s vDev recipe with one switch of 
              'its checkpoints are present, else it keeps the numbers of its previous run '
              '(docs/results.json).')
 
-NOT_TRAINED = ('Not trained yet. One command per fold (with 5 members on one core, a fold took 14 minutes '
-               'for the no-encoder ablation and about 40 for the high-level aligner, each fold.json has its '
-               '`train_seconds`; run two folds at a time on two cores), then `law-nav report`:')
+NOT_TRAINED = ('Not trained yet. One command per fold{took}; run two folds at a time on two cores, then '
+               '`law-nav report`:')
 TRAINED = 'The trained folds, each with the command its fold.json records:'
 

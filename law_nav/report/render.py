@@ -306,14 +306,17 @@ def table2(results, models):
     if differs:
         out += ['', '**Recipe differences from the full model** (besides the switch): ' + '; '.join(
             f'{a.key}/{m}: `{json.dumps(d)}`' for a, m, d in differs) + '.']
+    records = {(a, m): r for a in ablations.ABLATIONS[1:] for m in MAPS
+               if (r := ablations.fold_record(ablations.folder(models, a) / m)) is not None}
     if untrained:
-        out += ['', prose.NOT_TRAINED, '', '```']
+        minutes = sorted(r['train_seconds'] / 60 for r in records.values() if 'train_seconds' in r)
+        took = f' (on one core the trained folds took {minutes[0]:.0f} to {minutes[-1]:.0f} minutes each, ' \
+            'their fold.json `train_seconds`)' if minutes else ''
+        out += ['', prose.NOT_TRAINED.format(took=took), '', '```']
         out += [train_command(models, a, m) for a, missing in untrained for m in missing]
         out += ['```']
-    done = [(a, m) for a in ablations.ABLATIONS[1:] for m in MAPS
-            if ablations.fold_record(ablations.folder(models, a) / m) is not None]
-    if done:
-        out += ['', prose.TRAINED, '', '```'] + [train_command(models, a, m) for a, m in done] + ['```']
+    if records:
+        out += ['', prose.TRAINED, '', '```'] + [train_command(models, a, m) for a, m in records] + ['```']
     return out
 
 
