@@ -68,10 +68,10 @@ def route(policy, world, start, sentences, decode='beam', beam=10, max_steps=MAX
 
 
 def _beam_route(policy, world, start, sentences, beam, max_steps):
-    """The best beam hypothesis, cut where the search ended each sentence (``beam_search.plan``)."""
+    """The best beam hypothesis, cut where the search ended each sentence (``Hypothesis.segments``)."""
     out = []
-    for tokens, (moves, poses) in zip(sentences, beam_search.plan(policy, world, start, sentences, beam,
-                                                                   [max_steps] * len(sentences))):
+    [[best, *_]] = beam_search.finals(policy, [(world, start, sentences)], beam, max_steps)
+    for tokens, (moves, poses) in zip(sentences, best.segments()):
         segment = Segment(tokens, moves, poses, len(moves) < max_steps)
         views = [observe(world, p) for p in poses[:len(segment.decisions)]]
         _, segment.attention = policy.trace(tokens, views)

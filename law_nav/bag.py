@@ -178,8 +178,11 @@ def merge_metadata(info, part):
 class BagWriter:
     """Write messages of ``TOPICS`` into the bag at ``path``, creating it or appending to it."""
 
-    def __init__(self, path, storage='mcap'):
-        """Open (lazily) a new storage file of kind ``storage`` (mcap | sqlite3) in bag ``path``."""
+    def __init__(self, path, storage='mcap', custom_data=None):
+        """Open (lazily) a new storage file of kind ``storage`` (mcap | sqlite3) in bag ``path``.
+
+        ``custom_data`` ({str: str}) goes into the ``custom_data`` of the bag's metadata.yaml.
+        """
         if storage not in STORAGES:
             raise BagError(f'unknown storage {storage!r}; use one of {", ".join(STORAGES)}')
         self.path, self.storage = Path(path), storage
@@ -189,7 +192,7 @@ class BagWriter:
                            f'not {storage}')
         if self.path.exists() and not self.info and any(p.name != PARTIAL for p in self.path.iterdir()):
             raise BagError(f'{path} exists and is not a bag')   # (only a killed writer's .partial/ is fine)
-        self.writer, self.connections = None, {}
+        self.writer, self.connections, self.custom_data = None, {}, custom_data or {}
 
     def _next_name(self):
         """``<bag name>_<i>`` for the first i above every storage file, finished or abandoned."""
@@ -209,6 +212,8 @@ class BagWriter:
         self.writer = JazzyWriter(self.path / PARTIAL / self._next_name(), version=9,
                                   storage_plugin=plugin)
         self.writer.open()
+        for key, value in self.custom_data.items():
+            self.writer.set_custom_data(key, value)
         self.connections = {
             topic: self.writer.add_connection(topic, msgtype, typestore=TYPESTORE,
                                               offered_qos_profiles=[offered_qos(latched, depth)])

@@ -40,10 +40,16 @@ class Hypothesis(NamedTuple):
     poses: list
     starts: tuple = ()
 
-    def segments(self):
-        """One (actions, poses) per sentence, each segment's poses starting where it begins."""
+    def segments(self, turns=False):
+        """One (actions, poses) per sentence, each segment's poses starting where it begins.
+
+        The free turns of a reoriented start (``start_beam``) come before the first sentence; with
+        ``turns`` they open the first segment (what a robot executes), else they are left out (what
+        the sentence describes).
+        """
+        begins = ((0,) + self.starts[1:]) if turns else self.starts
         ends = self.starts[1:] + (len(self.actions),)
-        return [(self.actions[a:b], self.poses[a:b + 1]) for a, b in zip(self.starts, ends)]
+        return [(self.actions[a:b], self.poses[a:b + 1]) for a, b in zip(begins, ends)]
 
 
 class Search:
@@ -157,22 +163,25 @@ def decode(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, don
                                                        reorient)]
 
 
-def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None, reorient=None):
+def finals(policy, examples, beam=10, max_steps=MAX_STEPS, words=BEAM_WORDS, done=None, reorient=None,
+           caps=None):
     """Each example's final beam: up to ``beam`` hypotheses, best first, one per end pose.
 
     Each hypothesis knows where its sentences start (``Hypothesis.segments``; the free turns of a
     reoriented start come before the first sentence). Sentence k of every example is searched from
     the beam sentence k - 1 left, sentences of similar length in one ``search``; ``done(n)`` is
     called after each group of n sentences. ``reorient``: one flag per example (``start_beam``).
+    ``caps``: per example, the moves each sentence may take (default ``max_steps`` each).
     """
     if not examples:
         return []
     table = worlds_table(examples)
     reorient = reorient or [False] * len(examples)
+    caps = caps or [[max_steps] * len(sentences) for *_, sentences in examples]
     beams = [start_beam(world, pose, turn) for (world, pose, _), turn in zip(examples, reorient)]
     for k, todo in by_length(policy.vocab, examples, words):
         seeds = [[h._replace(starts=h.starts + (len(h.actions),)) for h in beams[i]] for i in todo]
-        found = search(policy, [(examples[i][0], h, examples[i][2][k], max_steps)
+        found = search(policy, [(examples[i][0], h, examples[i][2][k], caps[i][k])
                                 for i, h in zip(todo, seeds)], beam, table)
         for i, hypotheses in zip(todo, found):
             beams[i] = hypotheses
@@ -185,14 +194,3 @@ def follow(policy, world, pose, sentences, beam=10, max_steps=MAX_STEPS):
     """Follow sentences one after another from ``pose``; return the best (actions, poses)."""
     return decode(policy, [(world, pose, sentences)], beam, max_steps)[0]
 
-
-def plan(policy, world, pose, sentences, beam, max_steps):
-    """Beam-search ``sentences`` from ``pose`` exactly as ``follow`` does: the best one's ``segments``.
-
-    ``max_steps`` is a list: one cap per sentence.
-    """
-    beams = [Hypothesis(0.0, [], [pose])]
-    for tokens, cap in zip(sentences, max_steps):
-        seeds = [h._replace(starts=h.starts + (len(h.actions),)) for h in beams]
-        beams = search_sentence(policy, world, seeds, tokens, beam, cap)
-    return beams[0].segments()

@@ -7,7 +7,12 @@ pass), and the decided action's ``publish`` returning. A step's latency runs fro
 that answers one action to the publishing of the next; each instruction's first action (decided
 on an observation that arrived before the instruction) is not counted. The same sentences are then
 decoded offline by ``greedy.follow``, with the same policy, for instructions per second and a check
-that the actions agree.
+that the actions agree (this part runs the planner with ``decode:=greedy``).
+
+Then each decoding configuration of ``FIRST_ACTION`` (greedy; beam; beam with the speaker and
+reorientation, the planner's defaults) follows the same sentences, and the time from each
+instruction's arrival to its first action is reported (median, p99), also in reference steps: the
+p99 divided by the CPU reference step of the same run (``law_nav.timing``).
 """
 import math
 import os
@@ -36,6 +41,13 @@ def examples(world, n, seed, lang='en'):
     """``n`` single sentences of map ``world`` in language ``lang`` (seeded sample)."""
     pool = [e for e in corpus.load_single(lang=lang) if e.map == world]
     return random.Random(seed).sample(pool, min(n, len(pool)))
+
+
+FIRST_ACTION = {   # decoding configurations timed from instruction to first action: planner parameters
+    'greedy': {'decode': 'greedy'},
+    'beam': {'decode': 'beam', 'speaker': 'none', 'reorient': 'off'},
+    'beam + speaker + reorientation': {'decode': 'beam', 'reorient': 'first'},   # the defaults
+}
 
 
 def closed_loop(sample):
@@ -142,33 +154,66 @@ def start_up_costs(model):
             'model_load_s': loaded - t0, 'warm_up_s': time.perf_counter() - loaded}
 
 
-def bench(planner_node, model, world, n, seed, instructions=0, startup=STARTUP):
+class InProcessPlanner:
+    """The planner node in this process (own context, executor thread), with parameter overrides."""
+
+    def __init__(self, planner_node, params):
+        """Start ``planner_node`` with ``params`` ({name: value}), spinning on a thread of its own."""
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = planner_node(context=self.context,
+                                 parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        self.node.get_logger().set_level(LoggingSeverity.WARN)   # no line per instruction
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        threading.Thread(target=self.executor.spin, daemon=True).start()
+
+    def close(self):
+        """Stop spinning and destroy the node."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def first_actions(planner_node, model, speaker, sample):
+    """{configuration: times from instruction to first action (s)} of each of ``FIRST_ACTION``."""
+    out = {}
+    for name, params in FIRST_ACTION.items():
+        params = {**params, **({'speaker': speaker} if speaker and 'speaker' not in params else {})}
+        planner = InProcessPlanner(planner_node, {'model': str(model), **params})
+        try:
+            times = planner.node.steps.first_actions = []
+            closed_loop(sample)
+            out[name] = {'times': times[1:], 'speaker': planner.node.planner.reranker is not None}
+        finally:
+            planner.close()
+    return out
+
+
+def bench(planner_node, model, world, n, seed, instructions=0, startup=STARTUP, speaker=''):
     """Run the benchmark; return the report dict.
 
     ``planner_node`` is the node class run in this process (``law_nav.ros.planner_node.PlannerNode``):
     the verb passes it in, so that this module stays below the node in the import graph.
+    ``speaker``: the planner's ``speaker`` parameter for the configurations that rerank.
     """
     sample = examples(world, n, seed, folder_lang(model))   # sentences in the model's language
     isolate()
     load = [os.getloadavg()[0]]
     reference = [reference_step()]
     sim = Child('sim', SIM, sim_params(world, sample[0].start))
-    context = Context()
-    rclpy.init(context=context)
-    node = planner_node(context=context, parameter_overrides=[Parameter('model', value=str(model))])
-    node.get_logger().set_level(LoggingSeverity.WARN)   # no line per instruction
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
     try:
-        latencies = node.steps.history = []          # the node's own step timer
-        model_steps = node.planner.policy.step_seconds = []
-        outcomes, loop_seconds, reset_seconds = closed_loop(sample)
+        planner = InProcessPlanner(planner_node, {'model': str(model), 'decode': 'greedy'})
+        try:
+            node = planner.node
+            latencies = node.steps.history = []          # the node's own step timer
+            model_steps = node.planner.policy.step_seconds = []
+            outcomes, loop_seconds, reset_seconds = closed_loop(sample)
+        finally:
+            planner.close()
+        reference.append(reference_step())
+        timed = first_actions(planner_node, model, speaker, sample)
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
         sim.stop()
     policy, w = node.planner.policy, corpus.world(world)
     policy.step_seconds = None   # untimed again
@@ -192,7 +237,12 @@ def bench(planner_node, model, world, n, seed, instructions=0, startup=STARTUP):
               'ratios': {'model_step_median_over_reference': step['median_ms'] / (1e3 * ref),
                          'latency_median_over_reference': lat['median_ms'] / (1e3 * ref),
                          'latency_p99_over_reference': lat['p99_ms'] / (1e3 * ref),
-                         'closed_loop_over_offline_step_by_step': offline_seconds / loop_seconds}}
+                         'closed_loop_over_offline_step_by_step': offline_seconds / loop_seconds},
+              'first_action': {name: {**percentiles(t['times']), 'speaker': t['speaker'],
+                                      'p99_reference_steps': percentiles(t['times'])['p99_ms'] / (1e3 * ref),
+                                      'median_reference_steps':
+                                          percentiles(t['times'])['median_ms'] / (1e3 * ref)}
+                               for name, t in timed.items()}}
     if instructions:
         report['processes'] = processes(model, world, sample, instructions, startup)
         report['start_up_costs'] = start_up_costs(model)

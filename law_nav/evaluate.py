@@ -28,13 +28,12 @@ import json
 import time
 from dataclasses import replace
 
-from law_nav import beam_search, corpus, greedy, metrics, progress, rerank, speaker
+from law_nav import corpus, decoding, greedy, metrics, progress, rerank, speaker
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
 from law_nav.folds import examples_of, fold_folder, reorient_flags
 from law_nav.model_files import ModelError
-from law_nav.pose_table import worlds_table
 
 SPLITS = ('test', 'validation')   # what a fold is scored on: its test map, or its validation split
 
@@ -51,34 +50,13 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None, reorient=N
     """Decode (world, start pose, sentences) examples, all at once; return (actions, poses) each.
 
     ``done(n)`` is called as each group of n sentences is decoded (a progress bar). ``reorient``:
-    one flag per example, beam search only (``beam_search.start_beam``).
+    one flag per example, beam search only (``decoding.routes``, as the planner decodes).
     """
     if decode == 'beam':
-        return beam_search.decode(policy, examples, beam, done=done, reorient=reorient)
+        return [(h.actions, h.poses) for h in decoding.routes(policy, examples, beam, reorient, done=done)]
     if any(reorient or ()):
         raise ModelError('reorientation (--reorient) needs --decode beam')
     return greedy.decode(policy, examples, done=done)
-
-
-def scored_beams(policy, spoken, examples, beam=10, done=None, reorient=None):
-    """The final beams of ``examples`` (world, start pose, sentences), scored.
-
-    ``spoken`` is (speaker, vocabulary) from ``speaker.load``. A paragraph's speaker score is the
-    sum over its sentences of log P(sentence | the part of the route the beam followed it on).
-    ``reorient``: one flag per example (``beam_search.start_beam``).
-    """
-    beams = beam_search.finals(policy, examples, beam, done=done, reorient=reorient)
-    table = worlds_table(examples)
-    routes, sentences = [], []
-    for (world, _, words), hypotheses in zip(examples, beams):
-        for h in hypotheses:
-            routes += [([table.index(world, p) for p in poses], actions + ['stop'])
-                       for actions, poses in h.segments()]
-            sentences += words
-    logp = iter(speaker.route_logp(*spoken, table.features, routes, sentences))
-    return [rerank.Scored(b, [h.score for h in b], [sum(next(logp) for _ in words) for _ in b],
-                          sum(len(spoken[1].ids(t)) + 1 for t in words))
-            for (*_, words), b in zip(examples, beams)]
 
 
 def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient='off'):
@@ -87,31 +65,43 @@ def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient
     ``reorient`` as the test run's (``folds.reorient_flags``).
     """
     valid = rerank.validation(policy.meta, task)
-    scored = scored_beams(policy, spoken, [(corpus.world(e.map), e.start, words) for e, words in valid],
-                          beam, done, reorient_flags(valid, reorient))
+    todo = [(corpus.world(e.map), e.start, words) for e, words in valid]
+    scored = decoding.scored_beams(policy, spoken, todo, beam, done, reorient_flags(valid, reorient))
     return (*rerank.sweep(scored, [e.goal for e, _ in valid], task), len(valid))
 
 
-def reranked(policy, speakers, name, task, examples, goals, beam, weight, norm, done, reorient='off',
-             flags=None):
-    """Beam-decode instructions and choose by follower and speaker (``law_nav.rerank``).
+def speaker_choice(policy, folder, task, beam, weight, norm='sum', reorient='off', save=None):
+    """The ``decoding.Rerank`` of the speaker in ``folder`` for ``policy``, and how its weight was chosen.
 
-    ``speakers``: the folder of map ``name``'s speaker (or of per-map folders); ``weight`` 'auto'
-    picks (weight, norm) on the validation sentences of the follower's fold. Return (decoded,
-    {weight, norm, the beam's own accuracy on ``goals`` (weight 0), and with 'auto' the
-    validation sweep and its size}). ``reorient``/``flags``: the test run's reorientation, and its
-    flag per example.
+    ``weight``: a number (with ``norm``) for every instruction; 'auto', the (weight, norm) of each
+    kind stored with the speaker (``rerank.stored_weights``); 'sweep', the best on the validation
+    instructions of ``task`` of the follower's fold (``validation_sweep``, with ``reorient``), for
+    every instruction; with ``save`` (the follower's folder) it is stored with the speaker as the
+    choice for that task's kind, naming the follower.
     """
-    *spoken, meta = speaker.load(fold_folder(speakers, name, speaker.FILES))
-    rerank.same_fold(policy.meta, meta)
-    choice = {}
-    if weight == 'auto':
-        table, (weight, norm), n = validation_sweep(policy, spoken, task, beam, reorient=reorient)
-        choice = {'validation': table, 'validation_n': n}
-    scored = scored_beams(policy, spoken, examples, beam, done, flags)
+    if weight != 'sweep':
+        reranker = decoding.load_reranker(folder, weight, policy.meta, norm)
+        stored = {kind: {'weight': w, 'norm': n} for kind, (w, n) in reranker.weights.items()}
+        return reranker, ({'stored': stored} if weight == 'auto' else {'weight': weight, 'norm': norm})
+    reranker = decoding.load_reranker(folder, 0.0, policy.meta)
+    table, (weight, norm), n = validation_sweep(policy, (reranker.model, reranker.vocab), task, beam,
+                                                reorient=reorient)
+    choice = {'weight': weight, 'norm': norm, 'validation': table, 'validation_n': n}
+    if save:
+        rerank.store_weight(folder, rerank.TASK_KINDS[task], {**choice, 'follower': str(save),
+                                                              'reorient': reorient, 'beam': beam})
+    return replace(reranker, weights={kind: (weight, norm) for kind in rerank.KINDS}), choice
+
+
+def reranked(policy, reranker, task, examples, goals, beam, done, flags=None):
+    """Beam-decode instructions and choose by follower and speaker (``decoding.routes``).
+
+    Return (decoded, the beam's own accuracy on ``goals``, weight 0). ``flags``: the test run's
+    reorientation flag per example.
+    """
+    scored = decoding.scored_beams(policy, (reranker.model, reranker.vocab), examples, beam, done, flags)
     beam_only = rerank.sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
-    return rerank.chosen(scored, weight, norm), {'weight': weight, 'norm': norm,
-                                                 'beam_accuracy': beam_only, **choice}
+    return [(h.actions, h.poses) for h in decoding.chosen(scored, examples, reranker)], beam_only
 
 
 def check_split(split, start='paragraph', heading='convention', segmentation='gold', speakers=None):
@@ -128,14 +118,16 @@ def check_split(split, start='paragraph', heading='convention', segmentation='go
 
 def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
              predictions=None, start='paragraph', heading='convention', segmentation='gold',
-             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum', split='test', reorient='off'):
+             lang=None, speakers=None, speaker_weight=0.0, speaker_norm='sum', split='test', reorient='off',
+             save_weight=False):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
 
     ``split='validation'``: each fold's validation instructions (``rerank.validation``) instead of
     its test map ``name`` (strict start, gold sentences, no speaker; ``heading`` as for the test map).
 
     ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam
-    decoding) at ``speaker_weight`` (a number, or 'auto': chosen on validation of the same task).
+    decoding) at ``speaker_weight`` (``speaker_choice``: a number, 'auto' or 'sweep'; with
+    ``save_weight`` a sweep's choice is stored with each speaker).
 
     ``reorient`` (beam): search these examples from all four headings (``folds.reorient_flags``).
 
@@ -146,7 +138,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     check_split(split, start, heading, segmentation, speakers)
     if heading == 'all':
         runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
-                            segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient)
+                            segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient,
+                            save_weight and h == 'convention')
                 for h in corpus.START_HEADINGS}
         keys = ('accuracy', 'unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
@@ -172,10 +165,11 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
             if speakers is None:
                 followed = decode_all(policy, todo, decode, beam, shown.update, flags)
             else:
-                goals = [e.goal for e, _ in examples]
-                followed, chosen[name] = reranked(policy, speakers, name, task, todo, goals, beam,
-                                                  speaker_weight, speaker_norm, shown.update, reorient,
-                                                  flags)
+                reranker, chosen[name] = speaker_choice(
+                    policy, fold_folder(speakers, name, speaker.FILES), task, beam, speaker_weight,
+                    speaker_norm, reorient, folder if save_weight else None)
+                followed, chosen[name]['beam_accuracy'] = reranked(
+                    policy, reranker, task, todo, [e.goal for e, _ in examples], beam, shown.update, flags)
         for (e, sentences), (actions, poses) in zip(examples, followed):
             scored = metrics.result(task, e.id, e.map, e.goal, poses[-1], e, sentences[0], lang)
             results.append({**scored, 'map': name})          # the fold (its test map)
@@ -205,13 +199,14 @@ def member_accuracies(models, maps=MAPS, limit=None):
 
 
 def weight(text):
-    """Parse --speaker-weight: a number in [0, 1], or 'auto'."""
-    if text == 'auto':
+    """Parse --speaker-weight: a number in [0, 1], 'auto' or 'sweep'."""
+    if text in ('auto', 'sweep'):
         return text
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1] or 'auto', not {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], 'auto' or 'sweep', not {text!r}") \
+            from None
     if not 0 <= value <= 1:
         raise argparse.ArgumentTypeError(f'expected a number in [0, 1], not {value}')
     return value

@@ -34,15 +34,30 @@ from law_nav_sim.interface import EPISODE, publisher
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
 ANSWER = 120.0     # seconds for any single answer once running (the planner reports its own timeouts;
                    # a multi-sentence outcome took over 60 s on 2 cores shared with a training)
-CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang')   # a resumed run shares these
-DEFAULTS = {'lang': 'en'}    # what episodes recorded before a key existed meant
+METADATA_KEY = 'law_nav.record'   # the run's settings (CONFIG) as JSON, in metadata.yaml's custom_data
+CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang', 'heading', 'reorient', 'speaker',
+          'speaker_weight')   # a resumed run shares these
+DEFAULTS = {'lang': 'en', 'heading': 'convention', 'reorient': 'off'}   # what episodes recorded
+                                                                         # before a key existed meant
 
 
-def test_set(task, maps, limit, lang='en'):
-    """[(example, sentence texts)]: ``law-nav evaluate``'s examples, in its order (texts in ``lang``)."""
+def test_set(task, maps, limit, lang='en', heading='convention'):
+    """[(example, sentence texts)]: ``law-nav evaluate``'s examples, in its order (texts in ``lang``).
+
+    ``heading``: where an unknown start heading starts (``folds.examples_of``).
+    """
     single = {e.id: e for e in corpus.load_single(lang=lang)}
     return [(e, [e.text] if task == 'single' else [single[i].text for i in e.sentence_ids] or [e.text])
-            for name in maps for e, _ in folds.examples_of(task, name, lang=lang)[:limit]]
+            for name in maps for e, _ in folds.examples_of(task, name, heading=heading, lang=lang)[:limit]]
+
+
+def planner_params(args, name):
+    """The planner's parameters for test map ``name``: ``law-nav evaluate``'s decoding options."""
+    params = [f'decode:={args.decode}', f'beam_width:={args.beam}']
+    if args.decode == 'beam':
+        speaker = folds.fold_folder(args.speaker, name, 'speaker-*.pt') if args.speaker else 'none'
+        params += [f'speaker:={speaker}', f'speaker_weight:={args.speaker_weight}']
+    return params
 
 
 def episode_message(example, texts, config, ident, index, total):
@@ -105,7 +120,8 @@ class Session:
     def __init__(self, client, writer, models, signals, planner_params):
         """Start recording on ``client`` (a GuardedClient); no process is started yet.
 
-        ``signals`` is the list ``deferred_signals`` appends to.
+        ``signals`` is the list ``deferred_signals`` appends to; ``planner_params(name)`` gives the
+        planner of test map ``name`` its parameters.
         """
         self.client, self.models, self.planner_params = client, models, planner_params
         self.signals = signals
@@ -144,7 +160,7 @@ class Session:
                 self.planner.stop()
             folder = folds.fold_folder(self.models, name)
             self.planner = Child('planner', PLANNER,
-                                 [f'model:={folder}', *self.planner_params])
+                                 [f'model:={folder}', *self.planner_params(name)])
             self.map = name
             c = self.client
             self.wait(lambda: c.observation is not None and c.action_pub.get_subscription_count() > 0
@@ -152,15 +168,18 @@ class Session:
                       and c.outcome_sub.get_publisher_count() > 0 and self.recorder.matched(),
                       f'the sim and a planner on {folder}, all matched', STARTUP)
 
-    def follow(self, episode):
-        """Record one episode (see msg_docs/episode.md) and return its outcome."""
+    def follow(self, episode, reorient=None):
+        """Record one episode (see msg_docs/episode.md) and return its outcome.
+
+        ``reorient`` (True, False or None) goes with the instruction.
+        """
         ident = episode['instruction_id']
         self.episode_pub.publish(String(data=json.dumps(episode)))
         self.wait(lambda: ident in self.tape.episodes, f'/episode {ident} recorded')
         seq = self.client.reset_to([episode['start'][k] for k in ('x', 'y', 'heading')], ANSWER)
         self.wait(lambda: self.tape.observation.get('seq', 0) >= seq, f'reset observation {seq} recorded')
         number, stops = self.tape.observation['episode'], self.tape.stops
-        self.client.send(episode['sentences'], ident, min_seq=seq)
+        self.client.send(episode['sentences'], ident, min_seq=seq, reorient=reorient)
         self.wait(lambda: ident in self.tape.outcomes, f'outcome of {ident}')
         outcome = self.tape.outcomes[ident]
         if outcome['status'] == 'stopped':   # the stop and the sim's end go with the episode in the bag
@@ -209,11 +228,18 @@ class Tally:
 
 
 def follow_all(session, todo, config, split, tally):
-    """Record every example of ``todo``, counting in ``tally``."""
+    """Record every example of ``todo``, counting in ``tally``.
+
+    Under beam decoding each instruction says whether it is reoriented (``folds.reorient_flags``
+    of the run's ``reorient``), as ``law-nav evaluate`` decides it.
+    """
     run = uuid.uuid4().hex[:8]
+    flags = dict(zip([e.id for e, _ in todo], folds.reorient_flags(todo, config['reorient']))) \
+        if config['decode'] == 'beam' else {}
     for i, (e, texts) in enumerate(shown := progress.bar(todo, 'recording', unit='episode')):
         session.use_map(e.map, e.start)
-        outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)))
+        outcome = session.follow(episode_message(e, texts, config, f'{e.id}@{run}', i, len(todo)),
+                                 flags.get(e.id))
         if outcome['status'] in wire.FINISHED:
             tally.finished += 1
         else:
@@ -247,24 +273,26 @@ def record(args):
     The model folders are checked first (ModelError), before anything is started or written.
     """
     lang = checked_language([folds.fold_folder(args.models, name) for name in args.map or corpus.MAPS])
-    writer = BagWriter(args.bag, args.storage)
+    beam = args.decode == 'beam'
     config = {'task': args.task, 'models': str(args.models), 'decode': args.decode,
-              'beam': args.beam if args.decode == 'beam' else 1,
+              'beam': args.beam if beam else 1,
               'paragraph_start': folds.STARTS[0] if args.task == 'multi' else None,   # as examples_of
-              'lang': lang}
+              'lang': lang, 'heading': args.start_heading, 'reorient': args.reorient,
+              'speaker': str(args.speaker) if beam and args.speaker else None,
+              'speaker_weight': str(args.speaker_weight) if beam and args.speaker else None}
+    writer = BagWriter(args.bag, args.storage, {METADATA_KEY: json.dumps(config, sort_keys=True)})
     if writer.info and not args.resume:
         raise BagError(f'{args.bag} exists; pass --resume to continue it, or choose another --bag')
     earlier = resumable(args.bag, config) if writer.info else set()
-    todo = [(e, t) for e, t in test_set(args.task, args.map or corpus.MAPS, args.limit, config['lang'])
-            if e.id not in earlier]
+    todo = [(e, t) for e, t in test_set(args.task, args.map or corpus.MAPS, args.limit, config['lang'],
+                                        args.start_heading) if e.id not in earlier]
     lines = [f'{len(earlier)} example(s) were finished earlier'] if earlier else []
     lines += [f'ignoring unfinished storage files of a killed recording: {p}' for p in writer.abandoned()]
     status, tally, session = 0, Tally(), None
     isolate()
     with deferred_signals() as received, planner_client('law_nav_record', GuardedClient) as client:
         try:
-            session = Session(client, writer, args.models, received,
-                              [f'decode:={args.decode}', f'beam_width:={args.beam}'])
+            session = Session(client, writer, args.models, received, lambda name: planner_params(args, name))
             follow_all(session, todo, config, args.split, tally)
         except (Interrupted, RuntimeError, TimeoutError, ValueError) as e:
             status = 128 + received[0] if isinstance(e, Interrupted) else 1

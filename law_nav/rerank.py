@@ -6,8 +6,15 @@ paragraph, the sum over its sentences, each on the part of the route the beam fo
 chosen route maximises (1 - w) f + w s, with s divided by the number of words (and end tokens) for
 ``norm='word'``. At w = 0 the choice is the beam's own. ``sweep`` scores every (w, norm) on the
 validation sentences or paragraphs of the follower's own fold (``validation``), never its test map.
-The beams are decoded and scored by ``evaluate.scored_beams`` (this module holds the choice only).
+The beams are decoded and scored by ``decoding.scored_beams`` (this module holds the choice only).
+
+The (weight, norm) chosen there is stored beside the speaker (``WEIGHT_FILE`` in its fold folder),
+one for each kind of instruction (``kind_of``): a single sentence (chosen on the validation
+sentences), or a paragraph of two or more (chosen on the validation paragraphs).
+``--speaker-weight auto`` and the planner's ``speaker_weight: auto`` read it (``stored_weights``).
 """
+import json
+from pathlib import Path
 from typing import NamedTuple
 
 from law_nav import corpus, folds, metrics
@@ -15,6 +22,37 @@ from law_nav.model_files import ModelError
 
 WEIGHTS = tuple(round(0.1 * i, 1) for i in range(10))
 NORMS = ('sum', 'word')
+KINDS = ('sentence', 'paragraph')     # instructions of one sentence, and of more (kind_of)
+TASK_KINDS = {'single': 'sentence', 'multi': 'paragraph'}   # what each task's validation sweep chooses
+WEIGHT_FILE = 'weights.json'          # the chosen (weight, norm) of each kind, in a speaker's fold folder
+
+
+def kind_of(sentences):
+    """'sentence' for an instruction of one sentence, 'paragraph' for more."""
+    return KINDS[sentences > 1]
+
+
+def stored_weights(folder):
+    """{kind: (weight, norm)} stored with the speaker in ``folder`` (ModelError if it has none)."""
+    path = Path(folder) / WEIGHT_FILE
+    try:
+        found = json.loads(path.read_text())
+        return {kind: (float(found[kind]['weight']), found[kind]['norm']) for kind in KINDS}
+    except FileNotFoundError:
+        raise ModelError(f'{folder} has no {WEIGHT_FILE}: choose the speaker weight on validation with '
+                         f'law-nav evaluate --speaker-weight sweep --save-weight (single and multi), '
+                         f'or give a number') from None
+    except (ValueError, KeyError, TypeError) as e:
+        raise ModelError(f'{path} is malformed ({type(e).__name__}: {e}): it needs '
+                         f'{{"sentence"|"paragraph": {{"weight": W, "norm": "sum"|"word"}}}}') from None
+
+
+def store_weight(folder, kind, choice):
+    """Write ``choice`` ({weight, norm, ...}: how it was chosen) as ``kind``'s entry of ``WEIGHT_FILE``."""
+    path = Path(folder) / WEIGHT_FILE
+    found = json.loads(path.read_text()) if path.exists() else {}
+    found[kind] = choice
+    path.write_text(json.dumps(found, indent=1, sort_keys=True) + '\n')
 
 
 class Scored(NamedTuple):

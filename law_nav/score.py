@@ -104,10 +104,12 @@ def score(path):
     info = bag.read_metadata(path)
     report = {**metrics.summarize(rows), 'task': first.get('task'), 'decode': first.get('decode'),
               'beam': first.get('beam'), 'members': None, 'models': first.get('models'),
-              'start': first.get('paragraph_start'), 'heading': 'convention',
+              'start': first.get('paragraph_start'), 'heading': first.get('heading', 'convention'),
               'segmentation': 'gold' if first.get('task') == 'multi' else None,
               'lang': first.get('lang', 'en') if first else None,
-              'split': 'test', 'reorient': 'off',       # a recording follows the test map as it starts
-              'seconds': info['duration']['nanoseconds'] / 1e9}
+              'split': 'test', 'reorient': first.get('reorient', 'off'),
+              'seconds': info['duration']['nanoseconds'] / 1e9,
+              **({'speaker': {'speakers': first['speaker'], 'weight': first.get('speaker_weight')}}
+                 if first.get('speaker') else {})}
     unfinished = list(dict.fromkeys(e['id'] for e in found if e['id'] not in done))
     return report, rows, unfinished

@@ -15,14 +15,15 @@ AUTO_ID = 'auto-'    # prefix of the ids the planner gives instructions that hav
 TERMINAL_ESCAPE = re.compile(r'(?:\x1b\[|\x9b)[0-?]*[ -/]*[@-~]?'
                              r'|\x1b\][^\x07\x1b]*(?:\x07|\x1b\\)?'
                              r'|\x1b[ -~]?')
-INSTRUCTION_KEYS = ('id', 'text', 'sentences', 'min_seq')
+INSTRUCTION_KEYS = ('id', 'text', 'sentences', 'min_seq', 'reorient')
 OUTCOME_KEYS = ('id', 'text', 'status', 'reason', 'actions', 'poses', 'final_pose', 'final_seq',
                 'sentences', 'replans')
 OUTCOME_OPTIONAL = ('attention',)   # only with the planner's ``attention`` parameter
 STATUSES = ('stopped', 'max_steps', 'timeout', 'rejected', 'preempted')
 FINISHED = ('stopped', 'max_steps')   # an outcome that ran to its end (scored like evaluate)
 EPISODE_KEYS = ('id', 'task', 'map', 'start', 'goal', 'sentences', 'sentence_ids', 'instruction_id',
-                'models', 'paragraph_start', 'model', 'lang', 'decode', 'beam', 'index', 'total')
+                'models', 'paragraph_start', 'model', 'lang', 'decode', 'beam', 'heading', 'reorient',
+                'speaker', 'speaker_weight', 'index', 'total')
 
 
 def strip_terminal_codes(text):
@@ -31,17 +32,18 @@ def strip_terminal_codes(text):
 
 
 def parse_instruction(data, split):
-    """Return ({id, text, sentences, min_seq}, problem) for the data of one /instruction message.
+    """Return ({id, text, sentences, min_seq, reorient}, problem) for the data of one /instruction message.
 
     The data is the instruction text, or a JSON object with "text" (a string) or "sentences" (a
     list of strings, followed as given, not split again), and optionally "id" (a string or an
-    integer) and "min_seq" (an integer). Data that starts with ``{`` or ``[`` must be such an
+    integer), "min_seq" (an integer) and "reorient" (a boolean; None when absent: the planner's
+    ``reorient`` parameter decides). Data that starts with ``{`` or ``[`` must be such an
     object. Without an id, ``id`` is None (the planner gives it an automatic one). Terminal
     escape sequences are removed from the text. Texts are cut into sentences by ``split`` (the
     model language's splitter).
     """
     text = strip_terminal_codes(data)
-    job = {'id': None, 'text': text, 'sentences': split(text), 'min_seq': 0}
+    job = {'id': None, 'text': text, 'sentences': split(text), 'min_seq': 0, 'reorient': None}
     if not data.lstrip().startswith(('{', '[')):
         return job, ''
     try:
@@ -60,6 +62,9 @@ def parse_instruction(data, split):
     if isinstance(min_seq, bool) or not isinstance(min_seq, int):
         return job, 'a JSON instruction\'s "min_seq" must be an integer'
     job['min_seq'] = min_seq
+    if not isinstance(reorient := message.get('reorient'), (bool, type(None))):
+        return job, 'a JSON instruction\'s "reorient" must be true or false'
+    job['reorient'] = reorient
     text, sentences = message.get('text'), message.get('sentences')
     if isinstance(sentences, list) and all(isinstance(t, str) for t in sentences) and text is None:
         sentences = [strip_terminal_codes(t) for t in sentences]
@@ -72,11 +77,13 @@ def parse_instruction(data, split):
     return job, ''
 
 
-def instruction(instruction, ident, min_seq=None):
+def instruction(instruction, ident, min_seq=None, reorient=None):
     """The JSON data of an /instruction: a text (split by the planner) or a list of sentences."""
     message = {'id': ident, 'text' if isinstance(instruction, str) else 'sentences': instruction}
     if min_seq is not None:
         message['min_seq'] = min_seq
+    if reorient is not None:
+        message['reorient'] = reorient
     return json.dumps(message)
 
 
@@ -92,7 +99,8 @@ def episode(config, ident, example_map, start, goal, sentences, sentence_ids, in
             index, total):
     """The /episode dict of one recorded example (``msg_docs/episode.md``).
 
-    ``config`` holds the run's task, models, paragraph_start, lang, decode and beam.
+    ``config`` holds the run's task, models, paragraph_start, lang, decode, beam, heading, reorient,
+    speaker and speaker_weight.
     """
     return {**config, 'id': ident, 'map': example_map, 'model': model, 'start': start, 'goal': goal,
             'sentences': sentences, 'sentence_ids': sentence_ids, 'instruction_id': instruction_id,

@@ -41,16 +41,24 @@ def test_closed_loop_equals_offline_decoding_in_process(decode, singles, paragra
 
 
 @needs_corpus
-def test_beam_plan_is_beam_search_follow_cut_into_sentences():
+def test_the_best_hypothesis_cut_into_sentences_is_beam_search_follow():
     policy = load_policy(held_out_model())
     world = corpus.world(HELD_OUT)
     for e in held_out_sample(corpus.load_paragraphs(), 6):
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        segments = beam_search.plan(policy, world, e.start, sentences, 4, [MAX_STEPS] * len(sentences))
-        actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
-        assert len(segments) == len(sentences)
-        assert [a for seg, _ in segments for a in seg] == actions
-        assert [segments[0][1][0]] + [p for _, ps in segments for p in ps[1:]] == poses
+        for reorient in (False, True):
+            [[best, *_]] = beam_search.finals(policy, [(world, e.start, sentences)], 4, MAX_STEPS,
+                                              reorient=[reorient])
+            actions, poses = best.actions, best.poses
+            if not reorient:
+                assert (actions, poses) == beam_search.follow(policy, world, e.start, sentences, 4)
+            executed = best.segments(turns=True)
+            assert len(executed) == len(best.segments()) == len(sentences)
+            assert [a for seg, _ in executed for a in seg] == actions
+            assert [executed[0][1][0]] + [p for _, ps in executed for p in ps[1:]] == poses
+            turns = actions[:best.starts[0]]
+            assert set(turns) <= {'left', 'right'} and len(turns) <= 2 and (reorient or not turns)
+            assert best.segments()[0] == (executed[0][0][len(turns):], executed[0][1][len(turns):])
 
 
 def test_walker_walks_to_the_wall_in_both_decoders():

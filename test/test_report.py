@@ -78,7 +78,7 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     results = json.loads(raw.read_text())
     spoken = [r for r in results['runs'] if 'speaker' in r]
     assert [(r['protocol'], r['task']) for r in spoken] == [('vdev', 'single'), ('vdev', 'multi')]
-    assert all(set(r['speaker']['maps']) == set(corpus.MAPS) and '--speaker-weight auto' in r['command']
+    assert all(set(r['speaker']['maps']) == set(corpus.MAPS) and '--speaker-weight sweep' in r['command']
                and f'--speaker {models}/vdev-speaker' in r['command'] for r in spoken)
     assert sum('speaker' in r for r in results['robustness']) == 2
     entry = results['ablations']['no-aligner']

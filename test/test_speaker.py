@@ -4,12 +4,14 @@ Tiny followers and speakers are trained by the real training code (``law-nav tra
 ``law-nav train-speaker``) on a few examples of fold l.
 """
 import json
+import shutil
 
 import pytest
 import torch
 from conftest import needs_corpus
+from helpers.loop import InProcess
 
-from law_nav import beam_search, cli, corpus, evaluate, folds, rerank, speaker
+from law_nav import beam_search, cli, corpus, decoding, evaluate, folds, rerank, speaker
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy, save_member
 from law_nav.model_files import ModelError
@@ -98,7 +100,7 @@ def test_the_speaker_score_is_a_proper_log_probability_of_the_sentence(trained):
 def test_weight_zero_is_the_beam_and_weight_one_the_speakers_best(trained):
     policy, (model, vocab, _) = load_policy(trained[0]), speaker.load(trained[1])
     examples, _ = sentences(20)
-    scored = evaluate.scored_beams(policy, (model, vocab), examples, beam=4)
+    scored = decoding.scored_beams(policy, (model, vocab), examples, beam=4)
     assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=4)
     assert rerank.chosen(scored, 0.0, 'word') == beam_search.decode(policy, examples, beam=4)
     assert any(len(s.hypotheses) > 1 for s in scored)
@@ -132,10 +134,10 @@ def test_evaluate_with_speaker_weight_zero_predicts_exactly_the_beam(trained, tm
 
 
 @needs_corpus
-def test_auto_weight_sweeps_the_folds_validation_sentences_never_the_test_map(trained, capsys):
+def test_the_weight_sweep_scores_the_folds_validation_sentences_never_the_test_map(trained, capsys):
     follower, spoken = trained
     report = evaluate.evaluate(str(follower), 'single', 'beam', 3, ('l',), 10, speakers=str(spoken),
-                               speaker_weight='auto')
+                               speaker_weight='sweep')
     choice = report['speaker']['maps']['l']
     valid = [e for e, _ in rerank.validation(load_policy(follower).meta)]
     assert choice['validation_n'] == len(valid) > 0 and {e.map for e in valid} <= {'grid', 'jelly'}
@@ -193,7 +195,7 @@ def test_multi_reranking_scores_each_sentence_on_its_part_and_weight_zero_is_the
     follower, spoken = trained
     policy, (model, vocab, _) = load_policy(follower), speaker.load(spoken)
     examples, _ = paragraphs()
-    scored = evaluate.scored_beams(policy, (model, vocab), examples, beam=3)
+    scored = decoding.scored_beams(policy, (model, vocab), examples, beam=3)
     assert rerank.chosen(scored, 0.0) == beam_search.decode(policy, examples, beam=3)
     table = worlds_table(examples)
     (world, _, words), s = examples[0], scored[0]
@@ -218,3 +220,71 @@ def test_multi_validation_is_the_folds_validation_paragraphs(trained):
     assert valid and {p.id for p, _ in valid} <= held and {p.map for p, _ in valid} <= {'grid', 'jelly'}
     for p, words in valid:
         assert words == [corpus.by_id('single')[i].tokens for i in p.sentence_ids]
+
+
+@needs_corpus
+def test_a_swept_weight_is_stored_with_the_speaker_and_auto_uses_it_by_kind(trained, tmp_path, capsys):
+    follower, trained_speaker = trained
+    spoken = tmp_path / 'speaker'
+    shutil.copytree(trained_speaker, spoken)
+    common = ['evaluate', '--models', str(follower), '--map', 'l', '--limit', '6', '--decode', 'beam',
+              '--beam', '3', '--speaker', str(spoken), '--json']
+    assert cli.main([*common, '--speaker-weight', 'auto']) == 1
+    assert f'has no {rerank.WEIGHT_FILE}' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main([*common, '--speaker-weight', '0.3', '--save-weight'])
+    assert 'stores the choice of --speaker-weight sweep' in capsys.readouterr().err
+    for task in ('single', 'multi'):
+        assert cli.main([*common, '--task', task, '--speaker-weight', 'sweep', '--save-weight',
+                         '--reorient', 'unknown']) == 0
+    swept = {task: json.loads(line)['speaker']['maps']['l'] for task, line in
+             zip(('single', 'multi'), capsys.readouterr().out.splitlines())}
+    stored = json.loads((spoken / rerank.WEIGHT_FILE).read_text())
+    for task, kind in rerank.TASK_KINDS.items():
+        assert (stored[kind]['weight'], stored[kind]['norm']) == (swept[task]['weight'], swept[task]['norm'])
+        assert stored[kind]['reorient'] == 'unknown' and stored[kind]['follower'] == str(follower)
+    # auto: one sentence takes the sentence weight, a paragraph of two or more the paragraph weight
+    rerank.store_weight(spoken, 'sentence', {'weight': 0.0, 'norm': 'sum'})
+    rerank.store_weight(spoken, 'paragraph', {'weight': 0.9, 'norm': 'word'})
+    policy = load_policy(follower)
+    reranker = decoding.load_reranker(spoken, 'auto', policy.meta)
+    assert reranker.weights == {'sentence': (0.0, 'sum'), 'paragraph': (0.9, 'word')}
+    examples = paragraphs()[0][:4] + sentences(4)[0]
+    scored = decoding.scored_beams(policy, (reranker.model, reranker.vocab), examples, beam=3)
+    expected = [s.hypotheses[rerank.choose(s, *((0.9, 'word') if len(words) > 1 else (0.0, 'sum')))]
+                for s, (*_, words) in zip(scored, examples)]
+    assert decoding.routes(policy, examples, 3, reranker=reranker) == expected
+    assert any(len(words) > 1 for *_, words in examples) and any(len(w) == 1 for *_, w in examples)
+    (spoken / rerank.WEIGHT_FILE).write_text('{"sentence": {"weight": "x"}}')
+    with pytest.raises(ModelError, match='malformed'):
+        rerank.stored_weights(spoken)
+
+
+@needs_corpus
+def test_the_planner_follows_the_route_evaluate_chooses(trained, tmp_path):
+    """Beam + speaker + reorientation in the planner (no ROS) give evaluate's routes, action for action."""
+    follower, trained_speaker = trained
+    spoken = tmp_path / 'speaker'
+    shutil.copytree(trained_speaker, spoken)
+    rerank.store_weight(spoken, 'sentence', {'weight': 0.5, 'norm': 'sum'})
+    rerank.store_weight(spoken, 'paragraph', {'weight': 0.5, 'norm': 'sum'})
+    policy = load_policy(follower)
+    reranker = decoding.load_reranker(spoken, 'auto', policy.meta)
+    examples = paragraphs(4)[0] + sentences(4)[0]
+    for reorient in ('first', 'off'):
+        loop = InProcess(policy, decode='beam', beam_width=3, reorient=reorient)
+        loop.planner.reranker = reranker
+        expected = decoding.routes(policy, examples, 3, [reorient == 'first'] * len(examples), reranker)
+        for (world, start, words), route in zip(examples, expected):
+            loop.reset(world.name, start)
+            out = loop.run(json.dumps({'sentences': [' '.join(w) for w in words]}))
+            assert out['status'] == 'stopped', out
+            assert out['actions'] == route.actions
+            assert [tuple(p.values()) for p in out['poses']] == [tuple(p) for p in route.poses]
+        for override in (True, False):   # an instruction's own "reorient" wins over the parameter
+            world, start, words = examples[0]
+            [route] = decoding.routes(policy, [examples[0]], 3, [override], reranker)
+            loop.reset(world.name, start)
+            out = loop.run(json.dumps({'sentences': [' '.join(w) for w in words], 'reorient': override}))
+            assert out['actions'] == route.actions
+        loop.planner.close()

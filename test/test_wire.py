@@ -28,7 +28,15 @@ def test_the_instruction_page_documents_wire_instruction():
         assert set(json.loads(data)) <= set(wire.INSTRUCTION_KEYS)
         found, problem = wire.parse_instruction(data, split_sentences)
         assert problem == '' and (found['id'], found['min_seq']) == ('x1', 7)
-        assert found['sentences'] == ['go forward', 'turn left']
+        assert found['sentences'] == ['go forward', 'turn left'] and found['reorient'] is None
+    for reorient in (True, False):
+        data = wire.instruction('go', 'x2', reorient=reorient)
+        found, problem = wire.parse_instruction(data, split_sentences)
+        assert problem == '' and found['reorient'] is reorient
+    for bad in ('1', '"yes"', 'null'):
+        found, problem = wire.parse_instruction(f'{{"text": "go", "reorient": {bad}}}', split_sentences)
+        assert (problem == '') == (bad == 'null'), bad
+        assert bad == 'null' or problem == 'a JSON instruction\'s "reorient" must be true or false'
 
 
 def test_the_outcome_page_documents_wire_outcome():
@@ -39,7 +47,8 @@ def test_the_outcome_page_documents_wire_outcome():
 
 def test_the_episode_page_documents_wire_episode():
     config = {'task': 'single', 'models': 'models/vdev', 'decode': 'beam', 'beam': 10,
-              'paragraph_start': None, 'lang': 'en'}
+              'paragraph_start': None, 'lang': 'en', 'heading': 'h+90', 'reorient': 'unknown',
+              'speaker': 'models/vdev-speaker', 'speaker_weight': 'auto'}
     pose = {'x': 1, 'y': 2, 'heading': 0}
     ep = wire.episode(config, '12-3', 'grid', pose, pose, ['go'], ['12-3'], '12-3@r', 'models/vdev/grid',
                       1, 2)

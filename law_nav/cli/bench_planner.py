@@ -20,6 +20,9 @@ def main(argv=None, prog='law-nav bench-planner'):
                                      formatter_class=HelpFormatter)
     parser.add_argument('--model', default=default_model(),
                         help='model folder (default: models/default)')
+    parser.add_argument('--speaker', default='',
+                        help="the planner's speaker parameter for the reranked configuration ('': the "
+                             "default speaker, if it fits the model)")
     parser.add_argument('--world', default='l', choices=sorted(CORPUS_WORLDS),
                         help='corpus map whose sentences are followed (default: l)')
     parser.add_argument('-n', type=int, default=100, help='instructions (default 100)')
@@ -36,7 +39,7 @@ def main(argv=None, prog='law-nav bench-planner'):
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     report = bench(PlannerNode, args.model, args.world, args.n, args.seed, args.processes,
-                   args.startup_timeout)
+                   args.startup_timeout, args.speaker)
     report['date'] = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     if args.out:
         path = Path(args.out)
@@ -56,6 +59,11 @@ def main(argv=None, prog='law-nav bench-planner'):
           f'{report["offline_greedy_per_s"]:.1f}/s; same actions: {report["same_actions_as_offline"]}')
     print(f'reference step (bare LSTMCell(178, 100), batch 1): {report["reference_step_ms"]:.3f} ms; '
           + ', '.join(f'{k} {v:.2f}' for k, v in report['ratios'].items()))
+    for name, t in report['first_action'].items():
+        unspoken = ' (no speaker fits the model)' if 'speaker' in name and not t['speaker'] else ''
+        print(f'instruction -> first action, {name}{unspoken}: '
+              f'median {t["median_ms"]:.1f} ms, p99 {t["p99_ms"]:.1f} ms over {t["n"]} sentences '
+              f'(p99 {t["p99_reference_steps"]:.0f} reference steps)')
     for key in ('processes', 'start_up_costs'):
         if key in report:
             print(f'{key}: {json.dumps(report[key])}')

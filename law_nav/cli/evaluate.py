@@ -51,10 +51,17 @@ def main(argv=None, prog='law-nav evaluate'):
                              '(law-nav train-speaker; per-map folders like --models; default: none)')
     parser.add_argument('--speaker-weight', type=weight, default=0.0, metavar='W',
                         help="choose the route maximising (1 - W) follower + W speaker log-probability; "
-                             "'auto': the best W in 0, 0.1, ..., 0.9 (and norm) on the validation "
-                             "sentences (multi: paragraphs) of the follower's fold, printed")
+                             "'auto': the W (and norm) stored with each speaker, one for single "
+                             "sentences and one for paragraphs, as the planner uses them; 'sweep': the "
+                             "best W in 0, 0.1, ..., 0.9 (and norm) on the validation sentences (multi: "
+                             "paragraphs) of the follower's fold, printed")
     parser.add_argument('--speaker-norm', choices=rerank.NORMS, default='sum',
-                        help="the speaker's log-probability as it is, or per word (ignored with auto)")
+                        help="the speaker's log-probability as it is, or per word (ignored with auto "
+                             "and sweep)")
+    parser.add_argument('--save-weight', action='store_true',
+                        help="with --speaker-weight sweep: store the chosen W with each speaker (its "
+                             "weights.json, for this task's kind: single sentences or paragraphs), "
+                             "where 'auto' and the planner find it")
     parser.add_argument('--predictions',
                         help='write JSON lines {id, map, task, actions, final_pose} (default: none)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
@@ -64,13 +71,15 @@ def main(argv=None, prog='law-nav evaluate'):
         check_split(args.split, args.start, args.start_heading, args.segmentation, args.speaker)
     except ValueError as e:
         parser.error(str(e))
+    if args.save_weight and args.speaker_weight != 'sweep':
+        parser.error('--save-weight stores the choice of --speaker-weight sweep')
     torch.set_num_threads(args.threads)
     out = open(args.predictions, 'w') if args.predictions else None
     try:
         report = evaluate(args.models, args.task, args.decode, args.beam, args.map or MAPS, args.limit,
                           args.members, out, args.start, args.start_heading, args.segmentation, args.lang,
                           args.speaker, args.speaker_weight, args.speaker_norm, args.split,
-                          args.reorient)
+                          args.reorient, args.save_weight)
     except (ModelError, WorldError) as e:
         print(f'{prog}: {e}', file=sys.stderr)
         return 1
@@ -90,7 +99,9 @@ def main(argv=None, prog='law-nav evaluate'):
             print(f'  {m}: {100 * r["accuracy"]:.2f} on {r["n"]}')
         print('  within ' + ' '.join(f'{d}: {100 * v:.2f}' for d, v in report['within'].items()))
         for m, c in report.get('speaker', {}).get('maps', {}).items():
-            print(f'  {m}: speaker weight {c["weight"]} norm {c["norm"]} (weight 0, the beam alone: '
+            shown = ', '.join(f'{k} {v["weight"]} norm {v["norm"]}' for k, v in c['stored'].items()) \
+                if 'stored' in c else f'{c["weight"]} norm {c["norm"]}'
+            print(f'  {m}: speaker weight {shown} (weight 0, the beam alone: '
                   f'{100 * c["beam_accuracy"]:.2f})')
             for norm, accuracies in c.get('validation', {}).items():
                 print(f'    validation ({c["validation_n"]}) {norm}: ' +

@@ -16,6 +16,7 @@ class Job:
     text: str
     sentences: list
     min_seq: int = 0
+    reorient: bool = None   # the instruction's own "reorient", or None: the planner's parameter decides
     cancel: str = ''        # set when preempted: the reason
     finished: bool = False  # set once its outcome is sent
 
@@ -30,6 +31,7 @@ class Run:
     actions: list = field(default_factory=list)
     poses: list = field(default_factory=list)    # dicts, start first
     replans: int = 0
+    turns: int = 0                               # free turns of a reoriented start, before sentence 1
     seq: int = None                              # of the last observation it used
     ends: list = field(default_factory=list)     # len(actions) when each finished sentence ended
     views: list = None                           # the views of the poses (kept for attention only)
@@ -57,7 +59,7 @@ def parse_instruction(data, split=split_sentences):
     """Return (Job, problem) for the data of one /instruction message (``wire.parse_instruction``)."""
     found, problem = wire.parse_instruction(data, split)
     job = Job(found['id'], found['text'], found['sentences'])
-    job.min_seq = found['min_seq']
+    job.min_seq, job.reorient = found['min_seq'], found['reorient']
     return job, problem
 
 

@@ -5,6 +5,15 @@ from law_nav.policy import MAX_STEPS
 
 DECODERS = ('greedy', 'beam')
 BUSY_POLICIES = ('queue', 'preempt', 'reject')
+REORIENTS = ('off', 'first')    # may the robot first turn in place (free in the search)?
+
+
+def number(text):
+    """``text`` as a float, or NaN if it is not a number."""
+    try:
+        return float(text)
+    except ValueError:
+        return float('nan')
 
 
 def setting(default, about):
@@ -16,9 +25,20 @@ def setting(default, about):
 class Settings:
     """How the planner decodes and schedules; every field is a parameter of the planner node."""
 
-    decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
-                                    '(plan on a copy of the world, execute, replan on mismatch)')
+    decode: str = setting('beam', 'beam (plan on a copy of the world, execute, replan on mismatch) '
+                                  'or greedy (the live observation decides each step)')
     beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
+    reorient: str = setting('first', 'first: before its first move the robot may turn in place to '
+                                     'face any heading, those turns free in the search, so the '
+                                     'instruction, not the heading it happens to face, decides how '
+                                     'it sets off; off: it sets off as it faces. An instruction\'s '
+                                     'JSON "reorient" (true or false) overrides it (decode beam; '
+                                     'greedy never reorients)')
+    speaker_weight: str = setting('auto', "weight w of the speaker's log-probability in the "
+                                          "reranking (1 - w) follower + w speaker (decode beam "
+                                          "with a speaker): auto, the weights stored with the "
+                                          "speaker (one for single sentences, one for paragraphs, "
+                                          "chosen on validation), or a number in [0, 1]")
     max_steps: int = setting(MAX_STEPS, 'moves per sentence before giving up on a stop')
     world: str = setting('', 'world to plan on for decode beam: grid, jelly, l, demo or a map '
                              "file; '' plans on the world named in the sim's observations")
@@ -38,6 +58,10 @@ class Settings:
         wrong = []
         if self.decode not in DECODERS:
             wrong.append(f'decode must be one of {", ".join(DECODERS)}, not {self.decode!r}')
+        if self.reorient not in REORIENTS:
+            wrong.append(f'reorient must be one of {", ".join(REORIENTS)}, not {self.reorient!r}')
+        if self.speaker_weight != 'auto' and not 0 <= number(self.speaker_weight) <= 1:
+            wrong.append(f"speaker_weight must be auto or a number in [0, 1], not {self.speaker_weight!r}")
         if self.busy_policy not in BUSY_POLICIES:
             wrong.append(f'busy_policy must be one of {", ".join(BUSY_POLICIES)}, '
                          f'not {self.busy_policy!r}')

@@ -1,13 +1,15 @@
 """The planner: a queue under a busy policy, a worker thread, and each instruction followed.
 
 Greedy decoding decides each step from the live observation (``greedy.SentenceFollower``); beam
-decoding plans on a copy of the world sentence by sentence (``beam_search.plan``), executes the plan
-and replans where the sim did something else. The waiting is ``law_nav.planner.lockstep``'s.
+decoding plans the whole instruction on a copy of the world exactly as ``law-nav evaluate`` decodes
+(``decoding.routes``: the beam search, the free turns of a reoriented start, the speaker's choice),
+executes the plan and replans the rest where the sim did something else. The waiting is
+``law_nav.planner.lockstep``'s.
 """
 import threading
 from collections import deque
 
-from law_nav import beam_search
+from law_nav import decoding
 from law_nav.corpus import language
 from law_nav.greedy import SentenceFollower
 from law_nav.planner.jobs import Interrupted, Run, count, outcome, parse_instruction, pose_of
@@ -24,17 +26,18 @@ class Planner(LockStep):
     ``send_action(word)`` publishes one action; ``send_outcome(dict)`` publishes one outcome;
     ``can_send()`` tells whether the sim listens to actions yet (an action sent before it does is
     lost); ``log(text)`` reports internal errors; ``send_plan(poses)``, if given, gets the planned
-    poses of each sentence as beam decoding starts executing it. Feed it with ``observe`` and
-    ``instruct`` from any thread; ``close`` stops the worker.
+    poses of each sentence as beam decoding starts executing it; ``reranker`` (``decoding.Rerank``),
+    if given, lets a speaker choose among beam decoding's final routes. Feed it with ``observe``
+    and ``instruct`` from any thread; ``close`` stops the worker.
     """
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
-                 log=print, send_plan=None):
+                 log=print, send_plan=None, reranker=None):
         """Check the settings and the ``world`` they name (ValueError); start the worker thread."""
         if wrong := settings.problems():
             raise ValueError('; '.join(wrong))
         super().__init__(settings, send_action, can_send, log)
-        self.policy = policy
+        self.policy, self.reranker = policy, reranker
         self.language = language(policy.lang)   # how its instructions are read
         self._worlds = {settings.world: load_world(settings.world)} if settings.world else {}
         self._send_outcome = send_outcome
@@ -67,6 +70,8 @@ class Planner(LockStep):
             return f'instruction too long: {len(job.text)} characters (max_chars {s.max_chars})'
         if not any(self.language.tokenize(t) for t in job.sentences):
             return 'no words to follow: the instruction is empty, blank or has no letters or digits'
+        if job.reorient and s.decode == 'greedy':
+            return '"reorient": true needs decode beam (greedy decides each step as the robot faces)'
         busy = [j for j in [self._current, *self._pending] if j is not None]
         if busy and s.busy_policy == 'reject':
             return f'busy with instruction {busy[0].id} (busy_policy reject)'
@@ -172,7 +177,7 @@ class Planner(LockStep):
 
         The decoder is replayed on the views the sentence's decisions were taken on (``Policy.trace``).
         """
-        out, first = [], 0
+        out, first = [], run.turns
         for words, end in zip(run.sentences, run.ends):
             moves = run.actions[first:end]
             decisions = moves + (['stop'] if len(moves) < self.settings.max_steps else [])
@@ -197,24 +202,29 @@ class Planner(LockStep):
         s = self.settings
         world = self._world(s.world or observation['world'])
         caps = [s.max_steps] * len(run.sentences)   # moves left per sentence
+        reorient = s.reorient == 'first' if run.job.reorient is None else run.job.reorient
         first = 0
         while first < len(run.sentences):
             pose = world.check_pose(pose_of(observation))   # WorldError if the copy lacks it
-            segments = beam_search.plan(self.policy, world, pose, run.sentences[first:], s.beam_width,
-                            caps[first:])
-            first, observation = self._execute(run, segments, first, caps, observation)
+            [chosen] = decoding.routes(self.policy, [(world, pose, run.sentences[first:])], s.beam_width,
+                                       [reorient and not run.actions], self.reranker, caps=[caps[first:]])
+            if not run.actions:
+                run.turns = chosen.starts[0]
+            first, observation = self._execute(run, chosen.segments(turns=True), first, caps, observation)
         return self._finish(run, [i for i, left in enumerate(caps) if left == 0])
 
     def _execute(self, run, segments, first, caps, observation):
         """Execute planned segments (sentences ``first``...) while the sim does what was predicted.
 
-        Return (the sentence to replan from, its observation); past the last one if all went to plan.
+        The free turns of a reoriented start open the first segment and count against no sentence's
+        moves. Return (the sentence to replan from, its observation); past the last one if all went
+        to plan.
         """
         for i, (actions, poses) in enumerate(segments, first):
             self._send_plan(poses)
             for action, predicted in zip(actions, poses[1:]):
                 observation = self._move(run, action)
-                caps[i] -= 1
+                caps[i] -= len(run.actions) > run.turns
                 if pose_of(observation) != predicted:
                     run.replans += 1
                     return i, observation

@@ -13,6 +13,9 @@ from law_nav.checkpoint import load_member
 from law_nav.corpus import MAPS
 from law_nav.report.plan import (
     ABLATION_RUNS,
+    FOUR_HEADINGS,
+    HEADLINE,
+    HEADLINE_REORIENT,
     MAIN_START,
     MANDARIN,
     MANDARIN_SETTINGS,
@@ -35,7 +38,7 @@ def command(models, protocol, task, decode, members, limit, start=MAIN_START, la
     cmd += f' --members {members}' if members else ''
     cmd += f' --start {start}' if task == 'multi' else ''   # evaluate's default start has changed
     cmd += f' --lang {lang}' if lang != 'en' else ''
-    cmd += f' --speaker {models}/{speaker_folder(protocol, lang)} --speaker-weight auto' if spoken else ''
+    cmd += f' --speaker {models}/{speaker_folder(protocol, lang)} --speaker-weight sweep' if spoken else ''
     return cmd + (f' --limit {limit}' if limit else '') + ' --json'
 
 
@@ -50,7 +53,7 @@ def run(job):
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / model_folder(protocol, lang), task, decode, 10, MAPS, limit, members,
                           start=start, lang=lang, speakers=speakers_of(models, protocol, lang, spoken),
-                          speaker_weight='auto')
+                          speaker_weight='sweep')
     return {**r, 'protocol': protocol, 'command': command(*job),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
@@ -68,9 +71,38 @@ def run_robustness(job):
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / 'vdev', task, decode, 10, MAPS, limit, heading=heading,
                           segmentation=segmentation, speakers=speakers_of(models, 'vdev', 'en', spoken),
-                          speaker_weight='auto')
+                          speaker_weight='sweep')
     return {**r, 'protocol': 'vdev', 'command': robustness_command(*job),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
+
+
+def headline_command(models, follower, spoken, split, task, limit):
+    """The ``law-nav evaluate`` command line of one headline measurement."""
+    cmd = f'law-nav evaluate --models {models}/{follower} --task {task} --decode beam --beam 10'
+    cmd += f' --split {split}' if split != 'test' else ''
+    cmd += f' --speaker {models}/{spoken} --speaker-weight auto' if spoken else ''
+    return cmd + f' --reorient {HEADLINE_REORIENT} --start-heading all' + \
+        (f' --limit {limit}' if limit else '') + ' --json'
+
+
+def run_headline(job):
+    """One headline evaluation (a pool task): (models, what, follower, speaker, split, task, limit)."""
+    models, where, follower, spoken, split, task, limit = job
+    torch.set_num_threads(1)
+    r = evaluate.evaluate(Path(models) / follower, task, 'beam', 10, MAPS, limit, heading='all',
+                          speakers=Path(models) / spoken if spoken else None, speaker_weight='auto',
+                          split=split, reorient=HEADLINE_REORIENT)
+    return {**r, 'where': where, 'follower': follower, 'command': headline_command(models, follower, spoken,
+                                                                                  split, task, limit),
+            'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
+
+
+def measure_headline(models, limit=None, jobs=1):
+    """The headline runs (``plan.HEADLINE``) whose models are under ``models``, in order."""
+    todo = [(str(models), *h, limit) for h in HEADLINE
+            if (Path(models) / h[1]).is_dir() and (h[2] is None or (Path(models) / h[2]).is_dir())]
+    with ProcessPoolExecutor(jobs) as pool:
+        return list(progress_bar.bar(pool.map(run_headline, todo), 'headline', total=len(todo), unit='run'))
 
 
 def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
@@ -122,7 +154,8 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
     runs.sort(key=lambda r: PROTOCOLS.index(r['protocol']))
     alone = {p: alone[p] for p in PROTOCOLS if p in alone}
     folds = {}
-    for protocol in [model_folder(p, lang) for lang in ('en', MANDARIN) for p in PROTOCOLS + ('default',)]:
+    for protocol in [model_folder(p, lang) for lang in ('en', MANDARIN) for p in PROTOCOLS + ('default',)] + \
+            [FOUR_HEADINGS]:
         for name in (MAPS if not protocol.startswith('default') else ('',)):
             folder = Path(models) / protocol / name
             files = sorted(folder.glob('member-*.pt'))
@@ -140,7 +173,7 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
     folds.update({k: {**f, 'shipped': False} for k, f in (previous or {}).get('folds', {}).items()
                   if k.split('/')[0] in PROTOCOLS and k.split('/')[0] not in protocols and k not in folds})
     return {'runs': runs, 'member_accuracy': alone, 'folds': folds, 'limit': limit, 'ablations': table2,
-            'robustness': robustness,
+            'robustness': robustness, 'headline': measure_headline(models, limit, jobs),
             'torch': torch.__version__, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 

@@ -19,6 +19,17 @@ ROBUSTNESS = [('single', 'greedy', 'all', 'gold', False), ('single', 'beam', 'al
               ('single', 'beam', 'all', 'gold', True), ('multi', 'beam', 'all', 'gold', True)]
 
 
+# The headline: from any start heading, as the planner follows (beam 10, searched from all four
+# headings where the start heading is unknown, mean of the four start headings):
+# (what, follower folder, speaker folder or None, split, task)
+FOUR_HEADINGS = 'vdev-4h'   # <models>/vdev-4h: the vDev folds trained from all four start headings
+HEADLINE = [(where, follower, speaker, split, task) for where, follower, speaker, split in (
+    ('held-out map (vDev test maps)', FOUR_HEADINGS, 'vdev-speaker', 'test'),
+    ("training maps (vDev folds' validation split)", FOUR_HEADINGS, None, 'validation'),
+    ("the planner's default model on its validation split", 'default', None, 'validation'))
+    for task in TASKS]
+HEADLINE_REORIENT = 'unknown'
+
 ABLATION_RUNS = (('single', MAIN_START), ('multi', MAIN_START), ('multi', OTHER_START))   # beam 10
 
 

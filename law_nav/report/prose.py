@@ -22,6 +22,20 @@ PARAGRAPH_START = ('Every paragraph starts with an unknown heading (-1), which i
                    'from the corpus, which hands the model part of the route). Either way success is the '
                    'final x, y of the paragraph\'s own path.')
 
+HEADLINE = ('A robot faces whatever way it faces, so each number above is the mean over the four start '
+            'headings an instruction with an unknown start heading (every paragraph, 701 of the 3,237 '
+            'sentences) may begin with: h - 90 (the corpus convention), h, h + 90 and h + 180 for the '
+            'first known heading h (`--start-heading all`). The search starts each such instruction '
+            'from its pose turned to face each of the four headings, those turns free (`--reorient '
+            'unknown`, as the planner does with `reorient:=first`), so the result is the same from '
+            'every heading. The follower is trained from all four start headings (models/vdev-4h, '
+            'docs/EXPERIMENTS.md); the speaker weight is the one stored with the speaker, chosen on '
+            'validation (`--speaker-weight auto`). ± is the binomial standard error. The last row is '
+            'Table 1\'s: the paper\'s protocol, where the corpus resolves every unknown start heading '
+            'as h - 90 and so hands the model its first turn. The training maps\' rows are the '
+            'validation split (sentences and paragraphs the models were not trained on, on maps they '
+            'were): what the planner\'s default model meets in Grid, Jelly and L.')
+
 WITHIN = ('d counts halls between the final and the gold node, ignoring the heading (so d = 0 for '
           'single sentences is at least the strict accuracy).')
 
@@ -58,7 +72,7 @@ SPEAKER = ('A speaker P(words | route) trained on the same fold (`law-nav train-
            '`law_nav.speaker`) rescores the beam\'s final routes: the route maximising (1 - W) follower '
            '+ W speaker log-probability wins (Fried, Andreas & Klein 2018). W (and whether the speaker is '
            'taken per word) is chosen on each fold\'s validation split, never on the test map '
-           '(`--speaker-weight auto`). Whole ensembles; ± is the binomial standard error.')
+           '(`--speaker-weight sweep`). Whole ensembles; ± is the binomial standard error.')
 
 START_HEADINGS = ('Every paragraph and 701 of the 3,237 sentences start with an unknown heading. The corpus '
                   'convention starts them at h - 90 for the first known heading h of the route, so their '

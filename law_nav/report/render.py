@@ -14,6 +14,7 @@ PAPER = {('vdev', 'beam'): (69.98, 26.07), ('vtest', 'beam'): (71.05, 30.34),
          ('vdev', 'greedy'): (68.05, 23.93), ('vtest', 'greedy'): (70.56, 27.91)}
 PAPER_WITHIN = {'single': (71.73, 86.62, 92.86, 95.74), 'multi': (26.07, 42.88, 59.54, 72.08)}
 README_START, README_END = '<!-- law-nav report: table 1 -->', '<!-- /law-nav report -->'
+HEADLINE_START, HEADLINE_END = '<!-- law-nav report: headline -->', README_END
 
 
 def find(results, protocol, task, decode, members, start=plan.MAIN_START, lang='en', spoken=False):
@@ -119,14 +120,49 @@ def speaker_section(results):
 
 
 def update_readme(path, results):
-    """Replace the text between README's results markers by Table 1 (no-op without the markers)."""
-    text = Path(path).read_text()
-    if README_START not in text or README_END not in text:
-        return False
-    head, rest = text.split(README_START, 1)
-    body = '\n'.join(['', *table1(results), '']) + '\n'
-    Path(path).write_text(head + README_START + body + README_END + rest.split(README_END, 1)[1])
-    return True
+    """Replace the text between README's results markers by Table 1, and the headline's by the headline.
+
+    A pair of markers missing from the file is skipped; return whether any block was replaced.
+    """
+    text, done = Path(path).read_text(), False
+    for start, end, lines in ((README_START, README_END, table1(results)),
+                              (HEADLINE_START, HEADLINE_END, headline(results))):
+        if start in text and end in text:
+            head, rest = text.split(start, 1)
+            text = head + start + '\n'.join(['', *lines, '']) + '\n' + end + rest.split(end, 1)[1]
+            done = True
+    Path(path).write_text(text)
+    return done
+
+
+def with_error(accuracy, n):
+    """'a ± e': an accuracy with its binomial standard error over ``n`` examples, in %."""
+    return f'{plan.pct(accuracy)} ± {plan.pct((accuracy * (1 - accuracy) / n) ** 0.5)}'
+
+
+def headline(results):
+    """The headline table: the mean over the four start headings, beside the paper's convention."""
+    runs = {(r['where'], r['task']): r for r in results.get('headline', [])}
+    if not runs:
+        return []
+    out = ['| where | follower | decoding | single, mean of the four start headings | '
+           'strict multi, mean of the four start headings |', '|---|---|---|---|---|']
+    for where in dict.fromkeys(w for w, *_ in plan.HEADLINE):
+        single, multi = (runs.get((where, t)) for t in plan.TASKS)
+        one = single or multi
+        if one is None:
+            continue
+        decoding = 'beam 10, reoriented' + (' + speaker' if 'speaker' in one else '')
+        cells = [with_error(r['mean_over_headings']['accuracy'], r['n']) if r else '–'
+                 for r in (single, multi)]
+        out.append(f'| {where} | models/{one["follower"]} | {decoding} | ' + ' | '.join(cells) + ' |')
+    if 'vdev' in measured(results):
+        s, m = (find(results, 'vdev', t, 'beam', None) for t in plan.TASKS)
+        out.append(f'| held-out map, the paper\'s convention (the corpus hands over the start heading) | '
+                   f'models/vdev | beam 10 | {with_error(s["accuracy"], s["n"])} | '
+                   f'{with_error(m["accuracy"], m["n"])} |')
+    return out + ['', prose.HEADLINE, '', 'Commands: ' + '; '.join(f'`{r["command"]}`' for r in runs.values())
+                  + '.']
 
 
 def render(results, models='models'):
@@ -135,6 +171,8 @@ def render(results, models='models'):
     out = ['# Results', '', intro, '']
     if results['limit']:
         out += [prose.SMOKE_RUN.format(limit=results['limit']), '']
+    if top := headline(results):
+        out += ['## From any start heading: what a robot meets', ''] + top + ['']
     out += ['## 1. Table 1: overall accuracy (beam 10, whole ensembles; members per fold in section 7)',
             ''] + table1(results)
     gaps = [f'{p} ' + ', '.join(f'{t} {gap(results, p, t):+.2f}' for t in plan.TASKS)

@@ -61,13 +61,14 @@ class PlannerClient(SimClient):
             raise ValueError(f'/reset refused: {response.message}')
         return self.observation['seq']
 
-    def send(self, instruction, ident=None, min_seq=None):
+    def send(self, instruction, ident=None, min_seq=None, reorient=None):
         """Publish a text (or a list of sentences) as a JSON instruction with an id; return the id.
 
-        Without ``ident`` an id is made up.
+        Without ``ident`` an id is made up; ``reorient`` (True or False) overrides the planner's
+        parameter for this instruction.
         """
         ident = ident or uuid.uuid4().hex[:12]
-        self.instruction_pub.publish(String(data=wire.instruction(instruction, ident, min_seq)))
+        self.instruction_pub.publish(String(data=wire.instruction(instruction, ident, min_seq, reorient)))
         return ident
 
     def outcome(self, ident, timeout=TIMEOUT):

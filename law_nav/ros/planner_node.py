@@ -9,7 +9,8 @@ It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms t
 default) it configures and activates itself at start-up, so ``ros2 run law_nav planner`` serves at
 once and bad parameters or a bad model make it exit with status 1. It publishes ``/diagnostics``
 once a second in every state, and with ``decode:=beam`` its plan for the running sentence on
-``/plan``.
+``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``), reranked by the
+``speaker`` when there is one for the model's fold.
 """
 import json
 import sys
@@ -24,6 +25,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from std_msgs.msg import String
 
+from law_nav import decoding
 from law_nav.checkpoint import load_policy
 from law_nav.greedy import warm
 from law_nav.model_files import ModelError, package_folders, training_maps
@@ -36,35 +38,61 @@ from law_nav_sim.node_main import run_node
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
-def default_model():
-    """The installed ``share/law_nav/models/default``, else the source checkout's ``models/default``."""
+def shipped_model(name):
+    """The installed ``share/law_nav/models/NAME``, else the source checkout's ``models/NAME``."""
     *installed, checkout = package_folders()
-    return str(next((f / 'models' / 'default' for f in installed if (f / 'models' / 'default').is_dir()),
-                    checkout / 'models' / 'default'))
+    return str(next((f / 'models' / name for f in installed if (f / 'models' / name).is_dir()),
+                    checkout / 'models' / name))
+
+
+def default_model():
+    """The shipped ``models/default``."""
+    return shipped_model('default')
+
+
+DEFAULT_SPEAKER = 'default-speaker'    # the speaker of models/default's fold
+NO_SPEAKER = 'none'
+
+
+def as_text(value):
+    """A text parameter's value as text: ``-p reorient:=off`` arrives as YAML's false, 0.5 as a double."""
+    if isinstance(value, bool):
+        return 'on' if value else 'off'
+    return str(value)
 
 
 THREADS = (1, 'torch CPU threads; one decision at a time runs fastest on one, above all on a busy '
               'machine')
 MODEL_ABOUT = "folder of member-*.pt files (an ensemble) to decode with; '' is the default"
+SPEAKER_ABOUT = (f"folder of speaker-*.pt files (law-nav train-speaker on the model's fold) that "
+                 f"chooses among beam decoding's final routes; '' is the shipped models/"
+                 f"{DEFAULT_SPEAKER}, used if it was trained on the model's fold; {NO_SPEAKER}: "
+                 f"the beam's best route")
 AUTOSTART = (True, 'configure and activate at start-up (exit 1 if that fails); false: wait '
                    'unconfigured for the lifecycle services (configure, activate, ...)')
 
 
 def parameters():
     """{name: (default, description)} of every planner parameter."""
-    return {'model': (default_model(), MODEL_ABOUT), 'threads': THREADS, 'autostart': AUTOSTART,
-            **Settings.descriptions()}
+    return {'model': (default_model(), MODEL_ABOUT), 'speaker': ('', SPEAKER_ABOUT), 'threads': THREADS,
+            'autostart': AUTOSTART, **Settings.descriptions()}
 
 
 class StepTimer:
-    """The latency of a step: from the observation answering an action to the next action sent."""
+    """The latency of a step: from the observation answering an action to the next action sent.
+
+    Also an instruction's time to its first action: from its arrival to the first action sent
+    after it (the planning of a beam decoder; for an instruction that arrives while none runs).
+    """
 
     def __init__(self):
         """No step timed yet."""
         self.last = None          # seconds, of the latest step
         self.history = None       # a list: every step's latency is appended (benchmarks)
+        self.first_actions = None  # a list: every instruction's time to its first action (benchmarks)
         self._sent = False        # an action is out and its answer not yet here
         self._answered = None     # when the answer to the last action arrived
+        self._instructed = None   # when the latest instruction arrived, until its first action
 
     def observed(self):
         """An observation arrived (call before the planner sees it)."""
@@ -73,10 +101,13 @@ class StepTimer:
 
     def instructed(self):
         """An instruction arrived: its first action was decided on an older observation."""
-        self._answered = None
+        self._answered, self._instructed = None, time.perf_counter()
 
     def sent(self):
         """An action was published."""
+        if self._instructed is not None and self.first_actions is not None:
+            self.first_actions.append(time.perf_counter() - self._instructed)
+        self._instructed = None
         if self._answered is not None:
             self.last = time.perf_counter() - self._answered
             if self.history is not None:
@@ -94,6 +125,7 @@ class PlannerNode(LifecycleNode):
         """
         super().__init__('planner', **kwargs)
         self.model = self._declare('model', default_model(), MODEL_ABOUT) or default_model()
+        self.speaker = self._declare('speaker', '', SPEAKER_ABOUT)
         self.threads = self._declare('threads', *THREADS)
         autostart = self._declare('autostart', *AUTOSTART)
         self.settings = Settings(**{name: self._declare(name, default, about)
@@ -114,8 +146,11 @@ class PlannerNode(LifecycleNode):
         self._raise = False
 
     def _declare(self, name, default, about):
-        descriptor = ParameterDescriptor(description=about, read_only=True)
-        return self.declare_parameter(name, default, descriptor).value
+        """Declare a read-only parameter; a text one takes any value as its text (``as_text``)."""
+        text = isinstance(default, str)
+        descriptor = ParameterDescriptor(description=about, read_only=True, dynamic_typing=text)
+        value = self.declare_parameter(name, default, descriptor).value
+        return as_text(value) if text else value
 
     # -- lifecycle ---------------------------------------------------------------------------
     def on_configure(self, state):
@@ -130,9 +165,13 @@ class PlannerNode(LifecycleNode):
                 raise ModelError(f'{e}; set the model parameter (model:=DIR) to a folder of '
                                  'member-*.pt files, e.g. one written by law-nav train') from None
             warm(policy)
+            reranker = self._reranker(policy)
+            if self.settings.decode == 'beam':
+                decoding.warm(policy, reranker)
             self.planner = Planner(policy, self.settings, self._send_action, self._send_outcome,
                                    can_send=lambda: self.action_pub.get_subscription_count() > 0,
-                                   log=self.get_logger().error, send_plan=self._send_plan)
+                                   log=self.get_logger().error, send_plan=self._send_plan,
+                                   reranker=reranker)
         except (ModelError, ValueError) as e:
             self.failure = e
             if not self._raise:
@@ -148,11 +187,30 @@ class PlannerNode(LifecycleNode):
                            interface.subscription(self, String, interface.INSTRUCTION, self._on_instruction)]
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
+        spoken = f'speaker {self.speaker_folder}' if reranker else 'no speaker'
         self.get_logger().info(f'ready: model {self.model} ({policy.model.members} members, '
-                               f'{training_maps(policy.meta)}), {self.planner.language.name} '
+                               f'{training_maps(policy.meta)}), {spoken}, {self.planner.language.name} '
                                f'instructions (lang {policy.lang}), '
                                f'{count(self.threads, "torch thread")}; {shown}')
         return SUCCESS
+
+    def _reranker(self, policy):
+        """The speaker's ``decoding.Rerank`` for ``policy``, or None (greedy, speaker none, no default).
+
+        A speaker that was asked for and cannot be used is a ModelError; the default speaker is used
+        only if it fits the model (a line says why not).
+        """
+        self.speaker_folder = self.speaker or shipped_model(DEFAULT_SPEAKER)
+        if self.settings.decode != 'beam' or self.speaker == NO_SPEAKER:
+            return None
+        try:
+            return decoding.load_reranker(self.speaker_folder, self.settings.speaker_weight, policy.meta)
+        except ModelError as e:
+            if self.speaker:
+                raise ModelError(f'speaker {self.speaker}: {e}; set speaker:=DIR to a speaker of the '
+                                 f"model's fold, or speaker:={NO_SPEAKER}") from None
+            self.get_logger().info(f'no speaker: the default speaker does not fit this model ({e})')
+            return None
 
     def on_activate(self, state):
         """Serve instructions."""
