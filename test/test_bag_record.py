@@ -2,6 +2,7 @@
 import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import time
@@ -15,7 +16,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
 
-from law_nav import bag, corpus, evaluate, score
+from law_nav import bag, corpus, evaluate, folds, rerank, score
+from law_nav import record as record_module
 from law_nav.ros.planner_client import planner_client
 
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
@@ -96,17 +98,18 @@ def child(pid, module, timeout=30):
         time.sleep(0.1)
 
 
-def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_OUT,)):
+def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_OUT,), **options):
+    """``law-nav score`` of the bag equals ``evaluate.evaluate`` with ``options`` (its keywords)."""
     done = subprocess.run(LAW_NAV + ['score', str(path), '--json', '--predictions',
                                      str(tmp_path / 'bag.jsonl')],
                           cwd=REPO, capture_output=True, text=True, timeout=TIMEOUT)
     assert done.returncode == 0, done.stderr
     ours = json.loads(done.stdout)
     with open(tmp_path / 'evaluate.jsonl', 'w') as out:
-        theirs = evaluate.evaluate(models, task, maps=list(maps), limit=limit, predictions=out)
+        theirs = evaluate.evaluate(models, task, maps=list(maps), limit=limit, predictions=out, **options)
     assert set(ours) == set(theirs)
     keys = ('n', 'accuracy', 'per_map', 'within', 'task', 'decode', 'beam', 'models', 'start', 'split',
-            'reorient')
+            'reorient', 'heading')
     assert {k: ours[k] for k in keys} == {k: theirs[k] for k in keys}
     assert ours['n'] == limit * len(maps)
 
@@ -149,6 +152,33 @@ def test_ctrl_c_keeps_every_finished_episode_and_resume_completes_it_as_evaluate
              for t in bag.read_metadata(path)['topics_with_message_count']}
     assert names['/episode'] >= 24 and names['/outcome'] >= 24 and names['/action'] > 24
     assert names['/observation'] > names['/action'] and names['/episode_end'] >= 24
+
+
+@pytest.mark.parametrize('task, limit', [('single', 6), ('multi', 3)])
+def test_a_bag_of_beam_speaker_and_reorientation_from_another_heading_scores_as_evaluate(
+        models, tmp_path, task, limit):
+    """The planner's decoding (beam, speaker, reorientation) through the nodes equals evaluate's."""
+    speakers = tmp_path / 'speakers'
+    shutil.copytree(REPO / 'models' / 'vdev-speaker' / HELD_OUT, speakers / HELD_OUT,
+                    ignore=shutil.ignore_patterns(rerank.WEIGHT_FILE))
+    rerank.store_weight(speakers / HELD_OUT, 'sentence', {'weight': 0.5, 'norm': 'sum'})
+    rerank.store_weight(speakers / HELD_OUT, 'paragraph', {'weight': 0.3, 'norm': 'word'})
+    path = tmp_path / 'bag'
+    status, out, err = finish(record(models, path, '--task', task, '--limit', str(limit), '--decode', 'beam',
+                                     '--beam', '3', '--speaker', str(speakers), '--speaker-weight', 'auto',
+                                     '--reorient', 'unknown', '--start-heading', 'h+90'))
+    assert status == 0, err
+    assert_scores_like_evaluate(models, path, task, limit, tmp_path, decode='beam', beam=3,
+                                heading='h+90', speakers=speakers, speaker_weight='auto', reorient='unknown')
+    settings = json.loads(bag.read_metadata(path)['custom_data'][record_module.METADATA_KEY])
+    assert {k: settings[k] for k in ('decode', 'beam', 'heading', 'reorient', 'speaker',
+                                     'speaker_weight')} == \
+        {'decode': 'beam', 'beam': 3, 'heading': 'h+90', 'reorient': 'unknown', 'speaker': str(speakers),
+         'speaker_weight': 'auto'}
+    sent = [json.loads(m.data) for t, _, m in bag.messages(path, ('/instruction',))]
+    examples = [e for e, _ in folds.examples_of(task, HELD_OUT, heading='h+90')[:limit]]
+    assert [m['reorient'] for m in sent] == [corpus.unknown_start(e) for e in examples]
+    assert task == 'single' or all(m['reorient'] for m in sent)   # every paragraph starts unknown
 
 
 def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_path):

@@ -65,7 +65,7 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
         assert (DOCS / f'{name[1:]}.md').is_file()
     standard = {'use_sim_time', 'start_type_description_service'}   # every node has these
     assert set(names.result().result.names) - standard == \
-        {'model', 'threads', 'autostart', *Settings.descriptions()}
+        {'model', 'speaker', 'threads', 'autostart', *Settings.descriptions()}
     for name, (default, _) in Settings.descriptions().items():
         assert rows[name][1] == shown(default), name
 
