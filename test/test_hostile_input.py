@@ -66,7 +66,7 @@ class InProcess:
 
     def __init__(self):
         self.sim, self.outcomes, self.logged = Episodes(), queue.Queue(), []
-        self.planner = Planner(load_policy(walker()), Settings(observation_timeout=5.0),
+        self.planner = Planner(load_policy(walker()), Settings(decode='greedy', observation_timeout=5.0),
                                lambda a: self.planner.observe(self.sim.act(a)[0]),
                                self.outcomes.put, log=self.logged.append)
         self.planner.observe(self.sim.reset('demo', [0, 0, 90]))

@@ -25,7 +25,7 @@ def as_poses(outcome):
 @pytest.mark.parametrize('decode, singles, paragraphs', [('greedy', 40, 5), ('beam', 15, 4)])
 def test_closed_loop_equals_offline_decoding_in_process(decode, singles, paragraphs):
     policy = load_policy(held_out_model())
-    loop = InProcess(policy, decode=decode, beam_width=4)
+    loop = InProcess(policy, decode=decode, beam_width=4, reorient='off')
     world = corpus.world(HELD_OUT)
     for e in held_out_sample(corpus.load_single(), singles) + \
             held_out_sample(corpus.load_paragraphs(), paragraphs):
@@ -63,7 +63,7 @@ def test_the_best_hypothesis_cut_into_sentences_is_beam_search_follow():
 
 def test_walker_walks_to_the_wall_in_both_decoders():
     for decode in ('greedy', 'beam'):
-        loop = InProcess(load_policy(walker()), decode=decode)
+        loop = InProcess(load_policy(walker()), decode=decode, reorient='off')
         loop.reset('demo', [0, 0, 90])
         out = loop.run('go forward')
         assert (out['status'], out['actions']) == ('stopped', ['forward'] * 3), decode
@@ -77,12 +77,12 @@ def test_beam_replans_from_the_actual_pose_when_the_sim_differs(tmp_path):
     walled = tmp_path / 'walled.xml'
     walled.write_text(DEMO_WORLD.read_text().replace(
         '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
-    loop = InProcess(load_policy(walker()), decode='beam', world='demo', max_steps=6)
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo', max_steps=6, reorient='off')
     loop.reset(str(walled), [0, 0, 90])
     out = loop.run('go forward')
     assert out['actions'] == ['forward'] * 6 and out['replans'] == 5
     assert out['status'] == 'max_steps' and out['final_pose'] == {'x': 1, 'y': 0, 'heading': 90}
-    greedy_loop = InProcess(load_policy(walker()), max_steps=6)
+    greedy_loop = InProcess(load_policy(walker()), decode='greedy', max_steps=6)
     greedy_loop.reset(str(walled), [0, 0, 90])
     out = greedy_loop.run('go forward')   # greedy sees the wall in the live view
     assert (out['status'], out['actions']) == ('stopped', ['forward'])
@@ -95,7 +95,7 @@ def test_beam_on_a_world_without_the_pose_is_rejected(tmp_path):
     node, edge = '<node x="4" y="0" item=""/>', '<edge node1="3,0" node2="4,0" wall="fish" floor="blue"/>'
     bigger.write_text(DEMO_WORLD.read_text().replace('</nodes>', node + '</nodes>')
                       .replace('</edges>', edge + '</edges>'))
-    loop = InProcess(load_policy(walker()), decode='beam', world='demo')
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo', reorient='off')
     loop.reset(str(bigger), [4, 0, 270])
     out = loop.run('go forward')
     assert out['status'] == 'rejected' and out['actions'] == []
@@ -182,7 +182,7 @@ def test_a_sim_restarted_before_it_answered_the_first_action_ends_the_run():
 
 
 def test_no_sim_times_out_then_works_once_it_answers():
-    loop = InProcess(load_policy(walker()), observation_timeout=0.2)
+    loop = InProcess(load_policy(walker()), decode='greedy', observation_timeout=0.2)
     out = loop.run('go forward')
     assert out['status'] == 'timeout' and 'is the sim running' in out['reason']
     assert out['final_pose'] is None and out['actions'] == []
@@ -192,7 +192,7 @@ def test_no_sim_times_out_then_works_once_it_answers():
 
 
 def test_automatic_ids_have_their_own_namespace():
-    loop = InProcess(load_policy(walker()))
+    loop = InProcess(load_policy(walker()), decode='greedy')
     loop.reset('demo', [0, 0, 90])
     ids = [loop.run(data)['id'] for data in
            ('go', '{"id": "1", "text": "go"}', '{"text": "go"}', '{"id": 2, "text": "go"}', '',

@@ -24,7 +24,7 @@ def test_outcome_has_the_weights_of_every_decision_only_when_asked():
     policy = load_policy(REPO / 'models' / 'default')
     assert 'attention' not in run(policy)
     for decode in ('greedy', 'beam'):
-        out = run(policy, decode=decode, attention=True)
+        out = run(policy, decode=decode, attention=True, reorient='off')
         offline = alignment.route(policy, load_world('demo'), START, split_sentences(TEXT), decode)
         assert out['status'] == 'stopped' and len(out['attention']) == len(offline) == 2
         assert [a for s in out['attention'] for a in s['actions'] if a != 'stop'] == out['actions']

@@ -110,7 +110,7 @@ def yaw(msg):
 
 def test_beam_decoding_publishes_its_plan_on_plan():
     plans = []
-    with running(walker(), 'decode:=beam', 'beam_width:=2') as (_, _, c):
+    with running(walker(), 'decode:=beam', 'reorient:=off', 'beam_width:=2') as (_, _, c):
         c.create_subscription(Path, 'plan', plans.append, profile(LATCHED))
         out = c.instruct('go forward', TIMEOUT)
         c.spin_until(lambda: plans, '/plan', TIMEOUT)

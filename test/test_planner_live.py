@@ -125,7 +125,7 @@ def test_beam_replans_over_dds_when_the_sim_world_differs_from_the_planners(tmp_
     walled = tmp_path / 'walled.xml'   # the sim's world lacks the hall (1, 0)-(2, 0)
     walled.write_text(DEMO_WORLD.read_text().replace(
         '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
-    with graph.running(walker(), 'decode:=beam', 'world:=demo', 'max_steps:=4',
+    with graph.running(walker(), 'decode:=beam', 'reorient:=off', 'world:=demo', 'max_steps:=4',
                        sim=(f'world:={walled}',)) as (_, _, c):
         out = c.instruct('go forward', graph.TIMEOUT)
     assert (out['status'], out['actions'], out['replans']) == ('max_steps', ['forward'] * 4, 3)
