@@ -30,7 +30,7 @@ def test_closed_loop_equals_offline_decoding_on_a_held_out_map(decode):
     model = held_out_model()
     policy, world = load_policy(model), corpus.world(HELD_OUT)
     examples = list(cases(*((30, 5) if decode == 'greedy' else (12, 3))))
-    with graph.running(model, f'decode:={decode}', 'beam_width:=4',
+    with graph.running(model, f'decode:={decode}', 'beam_width:=4', 'reorient:=off',
                        sim=(f'world:={HELD_OUT}', f'start:={list(examples[0][0].start)}')) as (_, _, c):
         for e, instruction, sentences in examples:
             out = c.instruct(instruction, graph.TIMEOUT, min_seq=c.reset_to(e.start))
