@@ -121,7 +121,8 @@ def domain(request):
 # -- the ROS tests: every module that starts nodes and talks to them over DDS (`pytest -m ros`) --------
 ROS_MODULES = {'test_sim_node', 'test_sim_promises', 'test_sim_startup', 'test_msg_docs',
                'test_planner_live', 'test_planner_inputs', 'test_planner_reading', 'test_planner_docs',
-               'test_planner_reset', 'test_planner_demo', 'test_bag_recorder', 'test_node_shutdown'}
+               'test_planner_reset', 'test_planner_demo', 'test_bag_recorder', 'test_node_shutdown',
+               'test_bench_planner'}
 
 
 def pytest_configure(config):
