@@ -5,7 +5,7 @@ import shutil
 from conftest import needs_corpus
 from PIL import Image
 
-from law_nav import ablations, cli, corpus
+from law_nav import ablations, cli, corpus, rerank
 from law_nav.report import plan, render
 
 TINY = ['--members', '2', '--epochs', '2', '--limit', '40', '--hidden', '16', '--emb', '16', '--quiet']
@@ -32,6 +32,10 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     fit(models / 'vdev', '--members', '3')
     fit(models / 'vdev-speaker', '--patience', '1', verb='train-speaker')
     (models / 'vtest').symlink_to(models / 'vdev')
+    (models / plan.FOUR_HEADINGS).symlink_to(models / 'vdev')     # the headline's follower
+    for name in corpus.MAPS:
+        for kind, weight in zip(rerank.KINDS, (0.2, 0.4)):
+            rerank.store_weight(models / 'vdev-speaker' / name, kind, {'weight': weight, 'norm': 'sum'})
     fit(models / 'ablations' / 'no-aligner', '--aligner', 'none')
     log_only = models / 'ablations' / 'uni-encoder' / 'grid'          # trained, checkpoints gone
     shutil.copytree(models / 'ablations' / 'no-aligner' / 'grid', log_only)
@@ -48,6 +52,16 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
                                  'Figures', 'Shipped models and training', 'Commands'], 1):
         assert f'## {n}. {heading}' in text, heading
     assert '### 1c. Pragmatic reranking with a speaker' in text
+    assert text.index('## From any start heading') < text.index('## 1. Table 1')
+    headline = {r['where']: r for r in json.loads(raw.read_text())['headline'] if r['task'] == 'multi'}
+    assert set(headline) == {w for w, f, *_ in plan.HEADLINE if f == plan.FOUR_HEADINGS}
+    for where, r in headline.items():
+        assert r['heading'] == 'all' and r['reorient'] == 'unknown' and '--start-heading all' in r['command']
+        assert f'| {where} | models/{plan.FOUR_HEADINGS} |' in text
+    [test_map] = [r for r in headline.values() if r['split'] == 'test']
+    assert all(m['stored'] == {'sentence': {'weight': 0.2, 'norm': 'sum'},
+                               'paragraph': {'weight': 0.4, 'norm': 'sum'}}
+               for m in test_map['speaker']['maps'].values())
     assert '| **this repository (vdev) + speaker reranking** |' in text
     assert '| **mean of the four, + speaker reranking** | |' in text
     rows = {line.split(' | ')[0][2:]: line for line in text.splitlines() if line.startswith('| ')}
@@ -107,6 +121,13 @@ def test_report_has_every_section_table_2_and_the_figures(tmp_path, capsys):
     assert '68.05 | 25.04 |' in md.read_text() and 'not trained yet' not in [
         line for line in md.read_text().splitlines() if line.startswith('| No aligner')][0]
     assert ablations.status(models, ablations.ABLATIONS[0]) == {m: 'checkpoints' for m in corpus.MAPS}
+    # --headline measures the headline alone: every other number comes from the previous run
+    before = json.loads(raw.read_text())
+    assert cli.main(['report', *argv, '--headline', '--no-figures']) == 0
+    after = json.loads(raw.read_text())
+    assert after['runs'] == before['runs'] and after['robustness'] == before['robustness']
+    assert [r['accuracy'] for r in after['headline']] == [r['accuracy'] for r in before['headline']]
+    assert after['headline'][0]['measured'] >= before['headline'][0]['measured']
     # vtest keeps only its training logs: its numbers and section-7 rows come from the previous run
     (models / 'vtest').unlink()
     for name in corpus.MAPS:

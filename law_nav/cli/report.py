@@ -10,7 +10,7 @@ from law_nav import pictures
 from law_nav import report as library
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
-from law_nav.report.measure import measure, measure_ablations
+from law_nav.report.measure import measure, measure_ablations, measure_headline
 from law_nav.report.plan import PROTOCOLS
 from law_nav.report.render import render, update_readme
 
@@ -31,17 +31,22 @@ def main(argv=None, prog='law-nav report'):
     parser.add_argument('--figures', help="folder for the figures, linked from --out (default: 'figures' "
                                          'beside --out: docs/figures)')
     parser.add_argument('--no-figures', action='store_true', help='draw no figures')
+    parser.add_argument('--headline', action='store_true',
+                        help='measure only the headline (from any start heading); everything else '
+                             'comes from --json-out')
     parser.add_argument('--from-json', action='store_true',
                         help='evaluate nothing: render --out from the measurements in --json-out, '
                              'with Table 2\'s training status and the figures redone')
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     previous = json.loads(Path(args.json_out).read_text()) if Path(args.json_out).exists() else None
-    if args.from_json and previous is None:
-        parser.error(f'--from-json: {args.json_out} does not exist')
+    if (args.from_json or args.headline) and previous is None:
+        parser.error(f'--from-json and --headline: {args.json_out} does not exist')
     try:
-        if args.from_json:
+        if args.from_json or args.headline:
             results = {**previous, 'ablations': measure_ablations(args.models, [], {}, None, previous)}
+            if args.headline:
+                results['headline'] = measure_headline(args.models, args.limit, args.jobs)
         else:
             results = measure(args.models, args.limit, args.jobs, tuple(args.protocol or PROTOCOLS),
                               previous)

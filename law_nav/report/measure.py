@@ -173,7 +173,9 @@ def measure(models, limit=None, jobs=1, protocols=PROTOCOLS, previous=None,
     folds.update({k: {**f, 'shipped': False} for k, f in (previous or {}).get('folds', {}).items()
                   if k.split('/')[0] in PROTOCOLS and k.split('/')[0] not in protocols and k not in folds})
     return {'runs': runs, 'member_accuracy': alone, 'folds': folds, 'limit': limit, 'ablations': table2,
-            'robustness': robustness, 'headline': measure_headline(models, limit, jobs),
+            'robustness': robustness,
+            'headline': measure_headline(models, limit, jobs) if 'vdev' in protocols else
+            (previous or {}).get('headline', []),
             'torch': torch.__version__, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 
