@@ -120,3 +120,26 @@ def test_beam_decoding_publishes_its_plan_on_plan():
     assert [(round(p.pose.position.x), round(-p.pose.position.y)) for p in plan.poses] == \
         [(p['x'], p['y']) for p in out['poses']]
     assert all(abs(yaw(p)) < 1e-9 for p in plan.poses)   # facing east all along
+
+
+def test_an_impossible_transition_is_answered_false_and_the_planner_keeps_serving():
+    """activate while unconfigured: rclpy 7.1.6 raised RCLError in its change_state callback
+    ("Transition is not registered"), which ended the planner and left the client without an answer."""
+    with sim_process(), planner_process(walker(), 'autostart:=false') as planner, \
+            planner_client('law_nav_lifecycle') as c:
+        c.wait_ready(TIMEOUT)
+        life = Lifecycle(c)
+        for impossible in (Transition.TRANSITION_ACTIVATE, Transition.TRANSITION_DEACTIVATE,
+                           Transition.TRANSITION_CLEANUP, Transition.TRANSITION_ACTIVE_SHUTDOWN, 200):
+            assert life.transition(impossible) is False and life.state() == 'unconfigured'
+        assert life.transition(Transition.TRANSITION_CONFIGURE)
+        assert life.transition(Transition.TRANSITION_CONFIGURE) is False and life.state() == 'inactive'
+        assert life.transition(Transition.TRANSITION_ACTIVATE) and life.state() == 'active'
+        c.wait_planner(TIMEOUT)
+        assert c.instruct('go forward', TIMEOUT)['status'] == 'stopped'
+        assert planner.proc.poll() is None
+        log = planner.output()
+    assert 'change_state refused: transition 3 (activate) is not possible in state unconfigured ' \
+        '(possible: configure, shutdown)' in log
+    assert 'transition 200 is not possible' in log and 'Traceback' not in log
+

@@ -7,9 +7,9 @@ It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms t
 ``activate`` starts serving ``/instruction``, ``deactivate`` stops (instructions in flight end
 ``preempted``, new ones are ``rejected``), ``cleanup`` frees the model. With ``autostart`` (the
 default) it configures and activates itself at start-up, so ``ros2 run law_nav planner`` serves at
-once and bad parameters or a bad model make it exit with status 1. It publishes ``/diagnostics``
-once a second in every state, and with ``decode:=beam`` its plan for the running sentence on
-``/plan``.
+once and bad parameters or a bad model make it exit with status 1. A transition the current state
+does not have is answered ``success: false``. It publishes ``/diagnostics`` once a second in every
+state, and with ``decode:=beam`` its plan for the running sentence on ``/plan``.
 """
 import json
 import sys
@@ -93,6 +93,7 @@ class PlannerNode(LifecycleNode):
         Raise ModelError or ValueError if the autostart configure fails.
         """
         super().__init__('planner', **kwargs)
+        self._refuse_impossible_transitions()
         self.model = self._declare('model', default_model(), MODEL_ABOUT) or default_model()
         self.threads = self._declare('threads', *THREADS)
         autostart = self._declare('autostart', *AUTOSTART)
@@ -116,6 +117,29 @@ class PlannerNode(LifecycleNode):
     def _declare(self, name, default, about):
         descriptor = ParameterDescriptor(description=about, read_only=True)
         return self.declare_parameter(name, default, descriptor).value
+
+    def _refuse_impossible_transitions(self):
+        """Answer ``success: false`` to a change_state transition the current state does not have.
+
+        rclpy 7.1.6 raises RCLError ("Transition is not registered") from its own service
+        callback instead, which ends the spin and the process, and the client gets no answer.
+        """
+        change_state = self._service_change_state.callback
+
+        def guarded(request, response):
+            possible = {t[0]: t[1] for t in self._state_machine.available_transitions}
+            wanted = request.transition
+            if wanted.label or wanted.id in possible:   # rclpy looks a label up in this state itself
+                return change_state(request, response)
+            known = {t[0]: t[1] for t in self._state_machine.transition_graph}
+            self.get_logger().warning(
+                f'change_state refused: transition {wanted.id}'
+                + (f' ({known[wanted.id]})' if wanted.id in known else '')
+                + f' is not possible in state {self._state_machine.current_state[1]} '
+                f'(possible: {", ".join(possible.values())})')
+            response.success = False
+            return response
+        self._service_change_state.callback = guarded
 
     # -- lifecycle ---------------------------------------------------------------------------
     def on_configure(self, state):
