@@ -2,12 +2,13 @@
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from helpers.graph import AT_WALL, TIMEOUT, WALK, first_action_of, paused, planner_process, running
+from helpers.graph import AT_WALL, TIMEOUT, WALK, client, first_action_of, paused, planner_process, running
 from helpers.models import walker
 from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Path
+from std_msgs.msg import String
 
 from law_nav.ros.planner_client import planner_client
 from law_nav_sim.interface import DIAGNOSTICS_QOS, LATCHED, profile
@@ -142,4 +143,18 @@ def test_an_impossible_transition_is_answered_false_and_the_planner_keeps_servin
     assert 'change_state refused: transition 3 (activate) is not possible in state unconfigured ' \
         '(possible: configure, shutdown)' in log
     assert 'transition 200 is not possible' in log and 'Traceback' not in log
+
+def test_automatic_ids_stay_unique_across_cleanup_and_configure():
+    with sim_process(), planner_process(walker()), client() as c:
+        life = Lifecycle(c)
+        c.instruction_pub.publish(String(data='go forward'))   # no id: the planner names it
+        c.spin_until(lambda: 'auto-1' in c.outcomes, 'outcome auto-1', TIMEOUT)
+        for transition in (Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_CLEANUP,
+                           Transition.TRANSITION_CONFIGURE):
+            assert life.transition(transition)
+        c.spin_until(lambda: served(c), 'the configured planner', TIMEOUT)
+        c.instruction_pub.publish(String(data='go forward'))   # inactive: rejected, named all the same
+        c.spin_until(lambda: 'auto-2' in c.outcomes, 'outcome auto-2', TIMEOUT)
+        assert c.outcomes['auto-2']['status'] == 'rejected'
+        assert c.outcomes['auto-1']['status'] == 'stopped'   # not overwritten by a second auto-1
 

@@ -4,6 +4,7 @@ Greedy decoding decides each step from the live observation (``greedy.SentenceFo
 decoding plans on a copy of the world sentence by sentence (``beam_search.plan``), executes the plan
 and replans where the sim did something else. The waiting is ``law_nav.planner.lockstep``'s.
 """
+import itertools
 import threading
 from collections import deque
 
@@ -29,7 +30,7 @@ class Planner(LockStep):
     """
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
-                 log=print, send_plan=None):
+                 log=print, send_plan=None, ids=None):
         """Check the settings and the ``world`` they name (ValueError); start the worker thread."""
         if wrong := settings.problems():
             raise ValueError('; '.join(wrong))
@@ -41,7 +42,7 @@ class Planner(LockStep):
         self._send_plan = send_plan or (lambda poses: None)
         self._pending = deque()  # jobs waiting (the first is next)
         self._current = None     # the job running
-        self._auto = 0           # automatic ids given so far
+        self._ids = ids or itertools.count(1)   # numbers of automatic ids (the node's: its life long)
         self._thread = threading.Thread(target=self._work, name='planner', daemon=True)
         self._thread.start()
 
@@ -86,8 +87,7 @@ class Planner(LockStep):
         """``parse_instruction`` in the model's language, with an automatic id if it has none."""
         job, problem = parse_instruction(data, self.language.split_sentences)
         if job.id is None:
-            self._auto += 1
-            job.id = f'{AUTO_ID}{self._auto}'
+            job.id = f'{AUTO_ID}{next(self._ids)}'
         return job, problem
 
     def reject(self, data, reason):

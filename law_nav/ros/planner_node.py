@@ -11,6 +11,7 @@ once and bad parameters or a bad model make it exit with status 1. A transition 
 does not have is answered ``success: false``. It publishes ``/diagnostics`` once a second in every
 state, and with ``decode:=beam`` its plan for the running sentence on ``/plan``.
 """
+import itertools
 import json
 import sys
 import time
@@ -102,6 +103,7 @@ class PlannerNode(LifecycleNode):
         self.planner = self.policy = None
         self.active, self.served, self.failure = False, 0, None
         self.steps = StepTimer()
+        self._ids = itertools.count(1)   # automatic instruction ids, unique for the node's life
         self._endpoints = []
         self.diagnostics_pub = interface.publisher(self, DiagnosticArray, interface.DIAGNOSTICS)
         self.create_timer(interface.DIAGNOSTICS_PERIOD, self._publish_diagnostics)
@@ -156,7 +158,7 @@ class PlannerNode(LifecycleNode):
             warm(policy)
             self.planner = Planner(policy, self.settings, self._send_action, self._send_outcome,
                                    can_send=lambda: self.action_pub.get_subscription_count() > 0,
-                                   log=self.get_logger().error, send_plan=self._send_plan)
+                                   log=self.get_logger().error, send_plan=self._send_plan, ids=self._ids)
         except (ModelError, ValueError) as e:
             self.failure = e
             if not self._raise:
