@@ -144,6 +144,7 @@ def test_an_impossible_transition_is_answered_false_and_the_planner_keeps_servin
         '(possible: configure, shutdown)' in log
     assert 'transition 200 is not possible' in log and 'Traceback' not in log
 
+
 def test_automatic_ids_stay_unique_across_cleanup_and_configure():
     with sim_process(), planner_process(walker()), client() as c:
         life = Lifecycle(c)
@@ -158,3 +159,11 @@ def test_automatic_ids_stay_unique_across_cleanup_and_configure():
         assert c.outcomes['auto-2']['status'] == 'rejected'
         assert c.outcomes['auto-1']['status'] == 'stopped'   # not overwritten by a second auto-1
 
+
+def test_the_shutdown_transition_ends_the_process():
+    with sim_process(), planner_process(walker()) as planner, client() as c:
+        life = Lifecycle(c)
+        assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)   # answered before it exits
+        assert planner.proc.wait(TIMEOUT) == 0
+        log = planner.output()
+    assert 'finalized (shutdown transition): exiting' in log and 'Traceback' not in log

@@ -8,8 +8,9 @@ It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms t
 ``preempted``, new ones are ``rejected``), ``cleanup`` frees the model. With ``autostart`` (the
 default) it configures and activates itself at start-up, so ``ros2 run law_nav planner`` serves at
 once and bad parameters or a bad model make it exit with status 1. A transition the current state
-does not have is answered ``success: false``. It publishes ``/diagnostics`` once a second in every
-state, and with ``decode:=beam`` its plan for the running sentence on ``/plan``.
+does not have is answered ``success: false``; after ``shutdown`` (state ``finalized``) the process
+exits. It publishes ``/diagnostics`` once a second in every state, and with ``decode:=beam`` its plan
+for the running sentence on ``/plan``.
 """
 import itertools
 import json
@@ -35,6 +36,7 @@ from law_nav_sim import interface, rviz
 from law_nav_sim.node_main import run_node
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+FINALIZED_GRACE = 1.0   # seconds between the shutdown transition's answer and the process exit
 
 
 def default_model():
@@ -200,9 +202,18 @@ class PlannerNode(LifecycleNode):
         return SUCCESS
 
     def on_shutdown(self, state):
-        """Stop the worker (a running instruction ends without an outcome, as on Ctrl-C)."""
+        """Stop the worker and, once the transition is answered, end the process.
+
+        A running instruction ends without an outcome, as on Ctrl-C; a finalized node has nothing
+        left to do.
+        """
         self._free()
+        self.create_timer(FINALIZED_GRACE, self._exit)
         return SUCCESS
+
+    def _exit(self):
+        self.get_logger().info('finalized (shutdown transition): exiting')
+        self.context.try_shutdown()   # ends the spin: main returns 0
 
     def _free(self):
         if self.planner is not None:
