@@ -9,6 +9,7 @@ import textwrap
 import conftest
 import pytest
 from conftest import REPO
+from helpers.processes import copy_source
 
 NEEDS = textwrap.dedent('''
     import os
@@ -33,10 +34,12 @@ def project(tmp_path):
     return folder
 
 
-def pytest_in(folder, **env):
+def pytest_in(folder, *tests, **env):
+    """Run pytest on ``tests`` (default: all) in ``folder``, with no corpus setting but ``env``'s."""
     base = {k: v for k, v in os.environ.items() if k not in ('CI', 'LAW_NAV_DATA', 'LAW_NAV_NO_SKIPS')}
-    return subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', 'test'],
-                          cwd=folder, env={**base, **env}, capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
+                           *(tests or ['test'])], cwd=folder, env={**base, **env}, capture_output=True,
+                          text=True, timeout=300)
 
 
 def test_a_missing_corpus_skips_with_one_visible_reason(project):
@@ -52,6 +55,17 @@ def test_ci_fails_when_anything_skips(project, env):
     done = pytest_in(project, **env)
     assert done.returncode == 1, done.stdout
     assert 'FAILED: skipped tests are not allowed here' in done.stdout
+
+
+def test_tests_that_train_on_the_corpus_skip_without_it(tmp_path):
+    """A checkout with no ../shared/sail beside it: the Mandarin demo test, which trains a tiny
+    model on the corpus first, skips with the corpus reason instead of failing."""
+    checkout = copy_source(tmp_path / 'checkout')
+    shutil.copytree(REPO / 'test', checkout / 'test', ignore=shutil.ignore_patterns('__pycache__'))
+    done = pytest_in(checkout, 'test/test_planner_demo.py::test_demo_follows_mandarin_with_a_mandarin_model',
+                     PYTHONPATH=str(checkout))
+    assert done.returncode == 0 and '1 skipped' in done.stdout, done.stdout
+    assert 'needs the SAIL corpus: maps/chen_mooney/map-grid.xml' in done.stdout
 
 
 def test_a_wrong_law_nav_data_is_an_error(project, tmp_path):

@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REPO
+from conftest import REPO, needs_corpus
 from helpers.graph import AT_WALL, WALK
 from helpers.models import mandarin_model, walker
 from helpers.processes import LAW_NAV
@@ -96,6 +96,7 @@ def test_demo_stops_its_children_when_terminated(domain):
     assert leftovers(domain) == []
 
 
+@needs_corpus   # the tiny Mandarin model is trained on the corpus
 def test_demo_follows_mandarin_with_a_mandarin_model(domain):
     model = str(mandarin_model('tiny'))
     for args, text in ((['--instruction', '左转。往前走两段'], '左转。往前走两段'),
