@@ -6,6 +6,7 @@ decoding plans the whole instruction on a copy of the world exactly as ``law-nav
 executes the plan and replans the rest where the sim did something else. The waiting is
 ``law_nav.planner.lockstep``'s.
 """
+import itertools
 import threading
 from collections import deque
 
@@ -32,7 +33,7 @@ class Planner(LockStep):
     """
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
-                 log=print, send_plan=None, reranker=None):
+                 log=print, send_plan=None, reranker=None, ids=None):
         """Check the settings and the ``world`` they name (ValueError); start the worker thread."""
         if wrong := settings.problems():
             raise ValueError('; '.join(wrong))
@@ -44,7 +45,7 @@ class Planner(LockStep):
         self._send_plan = send_plan or (lambda poses: None)
         self._pending = deque()  # jobs waiting (the first is next)
         self._current = None     # the job running
-        self._auto = 0           # automatic ids given so far
+        self._ids = ids or itertools.count(1)   # numbers of automatic ids (the node's: its life long)
         self._thread = threading.Thread(target=self._work, name='planner', daemon=True)
         self._thread.start()
 
@@ -91,8 +92,7 @@ class Planner(LockStep):
         """``parse_instruction`` in the model's language, with an automatic id if it has none."""
         job, problem = parse_instruction(data, self.language.split_sentences)
         if job.id is None:
-            self._auto += 1
-            job.id = f'{AUTO_ID}{self._auto}'
+            job.id = f'{AUTO_ID}{next(self._ids)}'
         return job, problem
 
     def reject(self, data, reason):

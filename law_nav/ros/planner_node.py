@@ -7,11 +7,13 @@ It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms t
 ``activate`` starts serving ``/instruction``, ``deactivate`` stops (instructions in flight end
 ``preempted``, new ones are ``rejected``), ``cleanup`` frees the model. With ``autostart`` (the
 default) it configures and activates itself at start-up, so ``ros2 run law_nav planner`` serves at
-once and bad parameters or a bad model make it exit with status 1. It publishes ``/diagnostics``
-once a second in every state, and with ``decode:=beam`` its plan for the running sentence on
-``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``), reranked by the
-``speaker`` when there is one for the model's fold.
+once and bad parameters or a bad model make it exit with status 1. A transition the current state
+does not have is answered ``success: false``; after ``shutdown`` (state ``finalized``) the process
+exits. It publishes ``/diagnostics`` once a second in every state, and with ``decode:=beam`` its plan
+for the running sentence on ``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``),
+reranked by the ``speaker`` when there is one for the model's fold.
 """
+import itertools
 import json
 import sys
 import time
@@ -36,6 +38,7 @@ from law_nav_sim import interface, rviz
 from law_nav_sim.node_main import run_node
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+FINALIZED_GRACE = 1.0   # seconds between the shutdown transition's answer and the process exit
 
 
 def shipped_model(name):
@@ -124,6 +127,7 @@ class PlannerNode(LifecycleNode):
         Raise ModelError or ValueError if the autostart configure fails.
         """
         super().__init__('planner', **kwargs)
+        self._refuse_impossible_transitions()
         self.model = self._declare('model', default_model(), MODEL_ABOUT) or default_model()
         self.speaker = self._declare('speaker', '', SPEAKER_ABOUT)
         self.threads = self._declare('threads', *THREADS)
@@ -133,6 +137,7 @@ class PlannerNode(LifecycleNode):
         self.planner = self.policy = None
         self.active, self.served, self.failure = False, 0, None
         self.steps = StepTimer()
+        self._ids = itertools.count(1)   # automatic instruction ids, unique for the node's life
         self._endpoints = []
         self.diagnostics_pub = interface.publisher(self, DiagnosticArray, interface.DIAGNOSTICS)
         self.create_timer(interface.DIAGNOSTICS_PERIOD, self._publish_diagnostics)
@@ -151,6 +156,29 @@ class PlannerNode(LifecycleNode):
         descriptor = ParameterDescriptor(description=about, read_only=True, dynamic_typing=text)
         value = self.declare_parameter(name, default, descriptor).value
         return as_text(value) if text else value
+
+    def _refuse_impossible_transitions(self):
+        """Answer ``success: false`` to a change_state transition the current state does not have.
+
+        rclpy 7.1.6 raises RCLError ("Transition is not registered") from its own service
+        callback instead, which ends the spin and the process, and the client gets no answer.
+        """
+        change_state = self._service_change_state.callback
+
+        def guarded(request, response):
+            possible = {t[0]: t[1] for t in self._state_machine.available_transitions}
+            wanted = request.transition
+            if wanted.label or wanted.id in possible:   # rclpy looks a label up in this state itself
+                return change_state(request, response)
+            known = {t[0]: t[1] for t in self._state_machine.transition_graph}
+            self.get_logger().warning(
+                f'change_state refused: transition {wanted.id}'
+                + (f' ({known[wanted.id]})' if wanted.id in known else '')
+                + f' is not possible in state {self._state_machine.current_state[1]} '
+                f'(possible: {", ".join(possible.values())})')
+            response.success = False
+            return response
+        self._service_change_state.callback = guarded
 
     # -- lifecycle ---------------------------------------------------------------------------
     def on_configure(self, state):
@@ -171,7 +199,7 @@ class PlannerNode(LifecycleNode):
             self.planner = Planner(policy, self.settings, self._send_action, self._send_outcome,
                                    can_send=lambda: self.action_pub.get_subscription_count() > 0,
                                    log=self.get_logger().error, send_plan=self._send_plan,
-                                   reranker=reranker)
+                                   reranker=reranker, ids=self._ids)
         except (ModelError, ValueError) as e:
             self.failure = e
             if not self._raise:
@@ -232,9 +260,18 @@ class PlannerNode(LifecycleNode):
         return SUCCESS
 
     def on_shutdown(self, state):
-        """Stop the worker (a running instruction ends without an outcome, as on Ctrl-C)."""
+        """Stop the worker and, once the transition is answered, end the process.
+
+        A running instruction ends without an outcome, as on Ctrl-C; a finalized node has nothing
+        left to do.
+        """
         self._free()
+        self.create_timer(FINALIZED_GRACE, self._exit)
         return SUCCESS
+
+    def _exit(self):
+        self.get_logger().info('finalized (shutdown transition): exiting')
+        self.context.try_shutdown()   # ends the spin: main returns 0
 
     def _free(self):
         if self.planner is not None:
