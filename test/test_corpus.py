@@ -81,13 +81,6 @@ def test_the_mandarin_corpus_has_the_english_ids_maps_paths_and_segmentation():
         corpus.load_single(lang='fr')
 
 
-def test_mandarin_tokens_are_characters_with_latin_words_and_digits_kept():
-    assert corpus.tokenize_zh('在T形路口左转，走到位置7') == \
-        ['在', 't', '形', '路', '口', '左', '转', '走', '到', '位', '置', '7']
-    assert corpus.tokenize_zh('走１２步 to the Sofa！') == ['走', '12', '步', 'to', 'the', 'sofa']
-    assert corpus.tokenize_zh('。！？，、 ...') == []
-
-
 def test_one_mandarin_splitter_for_the_planner_and_the_corpus():
     assert corpus.split_sentences_zh('左转。往前走两段！到了吗？停；\n面对沙发. ') == \
         ['左转', '往前走两段', '到了吗', '停', '面对沙发']

@@ -12,11 +12,10 @@ from pathlib import Path
 
 import pytest
 import torch
+from helpers import bags
 from helpers.models import walker
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from rclpy.serialization import serialize_message
-from std_msgs.msg import String
 
 from law_nav import bag, score
 from law_nav.checkpoint import load_member, load_policy
@@ -299,27 +298,16 @@ def test_model_files_are_checked_against_their_config(tmp_path, damage, why):
     assert why in str(e.value) and 'member-00.pt' in str(e.value)
 
 
-EXAMPLE = '2-1'   # a made-up route for a real corpus id (scoring looks examples up by id)
-EPISODE = {'task': 'single', 'models': 'm', 'decode': 'greedy', 'beam': 1, 'paragraph_start': None,
-           'id': EXAMPLE, 'map': 'demo', 'model': 'm/demo', 'start': {'x': 0, 'y': 0, 'heading': 90},
-           'goal': {'x': 3, 'y': 0, 'heading': 90}, 'sentences': ['go'], 'sentence_ids': [EXAMPLE],
-           'instruction_id': f'{EXAMPLE}@1', 'index': 0, 'total': 1}
-OUTCOME = {'id': f'{EXAMPLE}@1', 'text': 'go', 'status': 'stopped', 'reason': '',
-           'actions': ['forward'] * 3, 'poses': [], 'final_pose': {'x': 3, 'y': 0, 'heading': 90},
-           'final_seq': 5, 'sentences': 1, 'replans': 0}
+EPISODE = bags.episode('2-1')
+OUTCOME = bags.outcome(EPISODE, 'stopped')
 
 
 def small_bag(path, storage, episode=EPISODE, outcome=OUTCOME):
-    writer = bag.BagWriter(path, storage)
-    writer.write('/episode', 1, serialize_message(String(data=json.dumps(episode))))
-    writer.write('/action', 2, serialize_message(String(data='forward')))
-    writer.write('/outcome', 3, serialize_message(String(data=json.dumps(outcome))))
-    writer.close()
-    return path
+    return bags.write_bag(path, [('/episode', episode), ('/outcome', outcome)], storage)
 
 
 @pytest.fixture(scope='module')
-def bags():
+def bag_copies():
     folder = Path(tempfile.mkdtemp(prefix='law_nav_bags_'))
     made = {s: small_bag(folder / s, s) for s in bag.STORAGES}
     yield made
@@ -338,10 +326,10 @@ def test_the_small_bags_score():
                         st.lists(st.tuples(st.floats(0, 1), st.integers(0, 255)), min_size=1,
                                  max_size=6).map(lambda f: ('flip', f))))
 @FILES
-def test_any_damaged_bag_is_a_bag_error(bags, storage, which, damage):
+def test_any_damaged_bag_is_a_bag_error(bag_copies, storage, which, damage):
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / 'run'
-        shutil.copytree(bags[storage], path)
+        shutil.copytree(bag_copies[storage], path)
         target = path / 'metadata.yaml' if which == 'metadata' else \
             next(p for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
         data = bytearray(target.read_bytes())

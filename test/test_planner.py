@@ -1,5 +1,7 @@
 """The planner's logic without ROS: the real sim bookkeeping (Episodes) in this process."""
 
+import queue
+
 import pytest
 from conftest import REPO, needs_corpus
 from helpers.graph import AT_WALL, WALK
@@ -199,3 +201,55 @@ def test_the_default_model_says_it_was_trained_on_every_map():
     assert training_maps(load_policy(REPO / 'models' / 'vdev' / 'l').meta) == \
         'trained on grid and jelly; map l held out (protocol vdev)'
     assert training_maps({}) == 'training maps not recorded'
+
+
+class Unanswered(InProcess):
+    """A sim that takes the planner's actions and never answers them."""
+
+    def __init__(self, policy, **settings):
+        self.sent = queue.Queue()
+        super().__init__(policy, **settings)
+
+    def act(self, action):
+        self.sent.put(action)
+
+
+def test_preempt_all_ends_the_running_and_every_queued_instruction_preempted():
+    """What deactivate does (msg_docs/planner.md, Lifecycle): A runs, B and C wait in the queue."""
+    loop = Unanswered(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    loop.planner.instruct('{"id": "A", "text": "go forward"}')
+    assert loop.sent.get(timeout=60) == 'forward'   # A's first action, unanswered: A is running
+    for ident in ('B', 'C'):
+        loop.planner.instruct(f'{{"id": "{ident}", "text": "go forward"}}')
+    assert loop.planner.status() == {'running': 'A', 'waiting': 2}
+    assert loop.planner.preempt_all('the planner was deactivated')   # once every outcome is sent
+    ended = {}
+    while not loop.outcomes.empty():
+        out = loop.outcomes.get_nowait()
+        ended[out['id']] = (out['status'], out['reason'], out['actions'], out['poses'])
+    assert ended == {'A': ('preempted', 'the planner was deactivated', [], [{'x': 0, 'y': 0, 'heading': 90}]),
+                     'B': ('preempted', 'the planner was deactivated', [], []),
+                     'C': ('preempted', 'the planner was deactivated', [], [])}
+    assert loop.planner.status() == {'running': None, 'waiting': 0}
+    loop.planner.close()
+
+
+def test_a_min_seq_never_reached_ends_the_instruction_timeout():
+    loop = InProcess(load_policy(walker()), observation_timeout=0.5)
+    loop.reset('demo', [0, 0, 90])   # observation seq 1
+    out = loop.run('{"id": "late", "text": "go forward", "min_seq": 5}')
+    assert (out['status'], out['actions'], out['final_pose']) == ('timeout', [], None)
+    assert out['reason'] == 'no observation with seq >= 5 (min_seq) within 0.5 s; the latest is seq 1'
+    loop.planner.close()
+
+
+@pytest.mark.parametrize('min_seq', ['true', '2.5', '"3"', 'null'])
+def test_an_instruction_with_a_min_seq_that_is_no_integer_is_rejected(min_seq):
+    loop = InProcess(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    out = loop.run(f'{{"id": "m", "text": "go forward", "min_seq": {min_seq}}}')
+    assert (out['id'], out['status'], out['actions'], out['final_pose']) == ('m', 'rejected', [], None)
+    assert out['reason'] == 'a JSON instruction\'s "min_seq" must be an integer'
+    assert loop.sim.seq == 1   # nothing was sent to the sim
+    loop.planner.close()

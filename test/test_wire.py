@@ -61,3 +61,17 @@ def test_the_sim_pages_document_what_the_sim_publishes():
     episodes.act('forward')
     _, summary = episodes.act('stop')
     assert documented_keys('episode_end.md') == set(summary)
+
+
+@pytest.mark.parametrize('min_seq', [True, False, 2.5, 3.0, '3', None, [3], {'seq': 3}])
+def test_a_min_seq_that_is_not_an_integer_is_refused(min_seq):
+    data = json.dumps({'id': 'm', 'text': 'go', 'min_seq': min_seq})
+    found, problem = wire.parse_instruction(data, split_sentences)
+    assert problem == 'a JSON instruction\'s "min_seq" must be an integer'
+    assert found['min_seq'] == 0
+
+
+@pytest.mark.parametrize('min_seq', [0, 1, 7, 10 ** 12])
+def test_an_integer_min_seq_is_kept(min_seq):
+    found, problem = wire.parse_instruction(json.dumps({'text': 'go', 'min_seq': min_seq}), split_sentences)
+    assert (problem, found['min_seq']) == ('', min_seq) and type(found['min_seq']) is int
