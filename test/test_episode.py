@@ -3,8 +3,7 @@ from conftest import CORPUS_REASON, MISSING
 from helpers.routes import ITEMS_SEEN, ROUTES
 
 from law_nav_sim.episode import Episodes
-from law_nav_sim.observation import observe
-from law_nav_sim.world import Pose, WorldError, load_world
+from law_nav_sim.world import Pose, WorldError
 
 
 @pytest.fixture
@@ -12,17 +11,6 @@ def episodes():
     e = Episodes()
     e.reset('demo', [0, 0, 90])
     return e
-
-
-def test_observations_follow_the_world(episodes):
-    world = load_world('demo')
-    pose = Pose(0, 0, 90)
-    for action in ['forward', 'right', 'forward', 'left', 'left', 'forward', 'forward']:
-        obs, summary = episodes.act(action)
-        pose, ok = world.step(pose, action)
-        assert summary is None
-        assert (obs['last_action'], obs['result']) == (action, 'ok' if ok else 'blocked')
-        assert obs['pose'] == dict(pose._asdict()) and obs['view'] == observe(world, pose)
 
 
 def test_stop_summarises_the_episode_and_continues_from_there(episodes):

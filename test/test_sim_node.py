@@ -1,7 +1,6 @@
 """The sim node over real DDS: a sim subprocess, driven by plain rclpy clients in this process."""
 import json
 import math
-import random
 
 import pytest
 from conftest import CORPUS_REASON, MISSING, needs_corpus
@@ -13,8 +12,7 @@ from std_msgs.msg import String
 
 from law_nav_sim.client import connect
 from law_nav_sim.interface import DEFAULT_START, LATCHED, profile
-from law_nav_sim.observation import observe
-from law_nav_sim.world import DEMO_WORLD, Pose, load_world
+from law_nav_sim.world import DEMO_WORLD, Pose
 
 KEEP_ALL = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -59,24 +57,22 @@ def test_late_joiner_gets_the_current_observation_and_pose(demo):
 
 
 def test_each_action_publishes_exactly_one_observation(demo):
+    """Twice round the demo world's outer halls (a route written out by hand): 36 actions."""
+    _, start, steps, _ = ROUTES['demo round the outer halls back to the start']
     seqs = []
     counter = demo.create_subscription(
         String, 'observation', lambda m: seqs.append(json.loads(m.data)), KEEP_ALL)
     demo.spin_until(lambda: seqs, 'latched observation')
-    world, pose = load_world('demo'), pose_of(seqs[0])
-    rng = random.Random(7)
-    for _ in range(40):
-        action = rng.choice(['forward', 'forward', 'left', 'right'])
+    assert tuple(seqs[0]['pose'].values()) == start
+    for action, result, pose in steps * 2:
         before = demo.observation['seq']
         obs = demo.act(action)
-        pose, ok = world.step(pose, action)
         assert obs['seq'] == before + 1
-        assert (obs['last_action'], obs['result']) == (action, 'ok' if ok else 'blocked')
-        assert pose_of(obs) == pose and obs['view'] == observe(world, pose)
+        assert (obs['last_action'], obs['result'], tuple(obs['pose'].values())) == (action, result, pose)
     demo.spin_until(lambda: seqs[-1]['seq'] == obs['seq'], 'the last observation, counted')
     demo.destroy_subscription(counter)
     assert [o['seq'] for o in seqs] == list(range(seqs[0]['seq'], obs['seq'] + 1))
-    assert len(seqs) == 41
+    assert len(seqs) == 1 + 2 * len(steps) == 37
 
 
 def test_blocked_forward(demo):
@@ -129,8 +125,7 @@ def test_reset_with_new_parameters(demo):
     assert response.success and 'grid' in response.message
     assert (obs['seq'], obs['episode'], obs['step'], obs['result'], obs['world']) == \
         (before['seq'] + 1, before['episode'] + 1, 0, 'reset', 'grid')
-    assert obs['view'] == observe(load_world('grid'), Pose(3, 5, 180)) == ROUTES[
-        'grid yellow hall to the concrete dead end'][3][0]   # written out by hand
+    assert obs['view'] == ROUTES['grid yellow hall to the concrete dead end'][3][0]   # written out by hand
     assert [r.successful for r in demo.set_parameters(world=str(DEMO_WORLD), start=[3, 2, 0])] == \
         [True, True]
     assert demo.reset().success and demo.observation['pose'] == {'x': 3, 'y': 2, 'heading': 0}
