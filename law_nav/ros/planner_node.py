@@ -142,9 +142,9 @@ class PlannerNode(LifecycleNode):
         self.action_pub = interface.publisher(self, String, interface.ACTION)
         self.outcome_pub = interface.publisher(self, String, interface.OUTCOME)
         self.plan_pub = interface.publisher(self, PathMsg, interface.PLAN)
-        self._endpoints = [self.action_pub, self.outcome_pub, self.plan_pub,
-                           interface.subscription(self, String, interface.OBSERVATION, self._on_observation,
-                                                  interface.EVERY_OBSERVATION),
+        self.observation_sub = interface.subscription(self, String, interface.OBSERVATION,
+                                                      self._on_observation, interface.EVERY_OBSERVATION)
+        self._endpoints = [self.action_pub, self.outcome_pub, self.plan_pub, self.observation_sub,
                            interface.subscription(self, String, interface.INSTRUCTION, self._on_instruction)]
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
@@ -224,7 +224,9 @@ class PlannerNode(LifecycleNode):
         state = self._state_machine.current_state[1]
         planner = self.planner
         status = planner.status() if planner else {'running': None, 'waiting': 0}
-        connected = planner is not None and self.action_pub.get_subscription_count() > 0
+        # a sim takes /action and publishes /observation (a recorder or client only takes /action)
+        connected = planner is not None and self.action_pub.get_subscription_count() > 0 and \
+            self.observation_sub.get_publisher_count() > 0
         latency = self.steps.last
         values = {'state': state, 'model': self.model if planner else '',
                   'members': self.policy.model.members if self.policy else 0,
