@@ -2,7 +2,8 @@
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from helpers.graph import AT_WALL, TIMEOUT, WALK, first_action_of, paused, planner_process, running
+from helpers import graph
+from helpers.graph import AT_WALL, PATIENT, TIMEOUT, WALK, first_action_of, paused, planner_process, running
 from helpers.models import walker
 from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
@@ -10,6 +11,7 @@ from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Path
 
 from law_nav.ros.planner_client import planner_client
+from law_nav.wire import STATUSES
 from law_nav_sim.interface import DIAGNOSTICS_QOS, LATCHED, profile
 
 
@@ -36,11 +38,20 @@ class Lifecycle:
         return self.c.call(self.change.call_async(request), 'change_state', TIMEOUT).success
 
     def status(self):
-        """The values of the next planner /diagnostics status."""
+        """The level and values of the next planner /diagnostics status."""
         seen = len(self.diagnostics)
         self.c.spin_until(lambda: len(self.diagnostics) > seen, 'planner /diagnostics', TIMEOUT)
+        return self.latest()
+
+    def latest(self):
         status = self.diagnostics[-1]
         return status.level, {kv.key: kv.value for kv in status.values}
+
+    def until(self, **values):
+        """Wait until the latest planner /diagnostics status has ``values``; return its level and values."""
+        self.c.spin_until(lambda: self.diagnostics and values.items() <= self.latest()[1].items(),
+                          f'planner /diagnostics with {values}', TIMEOUT)
+        return self.latest()
 
 
 def served(c):
@@ -94,6 +105,80 @@ def test_configure_activate_deactivate_cleanup_over_the_lifecycle_services():
         seq = c.reset_to([0, 0, 90])
         out = c.instruct('go forward', TIMEOUT, min_seq=seq)
         assert (out['status'], out['final_pose']) == ('stopped', AT_WALL)
+
+
+def test_a_configure_that_fails_returns_to_unconfigured(tmp_path):
+    """A model folder without member files: configure fails, logs why, and the node waits on."""
+    with planner_process(tmp_path, 'autostart:=false') as planner, planner_client('law_nav_lifecycle') as c:
+        life = Lifecycle(c)
+        assert life.state() == 'unconfigured'
+        assert not life.transition(Transition.TRANSITION_CONFIGURE)
+        assert life.state() == 'unconfigured'
+        assert life.status()[1]['state'] == 'unconfigured'
+        why = f'configure failed: no member-*.pt model files in {tmp_path}'
+        c.spin_until(lambda: why in planner.output(), 'the reason in the log', TIMEOUT)
+        assert not served(c)
+        assert not life.transition(Transition.TRANSITION_CONFIGURE)   # and again: still there, unconfigured
+        assert life.state() == 'unconfigured' and planner.proc.poll() is None
+
+
+ROUNDS = 3
+
+
+def test_deactivate_ends_the_running_and_every_queued_instruction_preempted():
+    """Rounds of: A waits for the paused sim, B and C wait in the queue (the diagnostics show it),
+    deactivate; all three end preempted; activate again."""
+    with sim_process() as sim, planner_process(walker(), PATIENT), graph.client() as c:
+        life = Lifecycle(c)
+        for i in range(ROUNDS):
+            ids = [f'A{i}', f'B{i}', f'C{i}']
+            seq = c.reset_to([0, 0, 90])
+            with paused(sim):
+                first_action_of(c, 'go forward', ids[0], min_seq=seq)
+                for ident in ids[1:]:
+                    c.send('go forward', ident)
+                level, _ = life.until(state='active', running=ids[0], queue_length='2')
+                assert life.transition(Transition.TRANSITION_DEACTIVATE)
+                c.spin_until(lambda i=ids: all(k in c.outcomes for k in i), 'the three outcomes', TIMEOUT)
+            assert {k: (c.outcomes[k]['status'], c.outcomes[k]['reason']) for k in ids} == \
+                {k: ('preempted', 'the planner was deactivated') for k in ids}
+            assert [c.outcomes[k]['poses'] for k in ids[1:]] == [[], []]   # never started
+            assert c.outcomes[ids[0]]['poses'] == [{'x': 0, 'y': 0, 'heading': 90}]
+            level, _ = life.until(state='inactive', running='', queue_length='0')
+            assert level == DiagnosticStatus.WARN
+            assert life.transition(Transition.TRANSITION_ACTIVATE)
+        out = c.instruct('go forward', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
+        assert (out['status'], out['actions'], out['final_pose']) == ('stopped', WALK, AT_WALL)
+
+
+def test_diagnostics_warn_while_no_sim_is_connected():
+    with planner_process(walker()), graph.client(sim=False) as c:
+        life = Lifecycle(c)
+        level, values = life.until(state='active', sim_connected='False')
+        assert (level, values['running'], values['queue_length']) == (DiagnosticStatus.WARN, '', '0')
+        assert life.diagnostics[-1].message == 'active, no sim on /action, 0 instructions waiting'
+        with sim_process():
+            level, _ = life.until(state='active', sim_connected='True')
+            assert level == DiagnosticStatus.OK
+            assert life.diagnostics[-1].message == 'active, sim connected, 0 instructions waiting'
+
+
+def test_shutdown_stops_the_worker_and_a_running_instruction_gets_no_outcome():
+    with sim_process() as sim, planner_process(walker(), PATIENT) as planner, graph.client() as c:
+        life = Lifecycle(c)
+        seq = graph.warm_up(c)
+        with paused(sim):
+            first_action_of(c, 'go forward', 'inflight', min_seq=seq)
+            assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)   # returns once it stopped
+            assert life.state() == 'finalized'
+        c.spin_until(lambda: not served(c), 'the planner endpoints removed', TIMEOUT)
+        assert life.status()[1]['state'] == 'finalized'
+        assert planner.interrupt() == 0
+        log = planner.output()
+    assert 'inflight' not in c.outcomes
+    assert not [line for line in log.splitlines() if 'instruction inflight: ' in line
+                and line.split('instruction inflight: ')[1].startswith(tuple(STATUSES))]
+    assert 'Traceback' not in log
 
 
 def test_autostart_serves_at_once_and_reports_active():
