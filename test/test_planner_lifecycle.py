@@ -12,7 +12,8 @@ from nav_msgs.msg import Path
 
 from law_nav.ros.planner_client import planner_client
 from law_nav.wire import STATUSES
-from law_nav_sim.interface import DIAGNOSTICS_QOS, LATCHED, profile
+from law_nav_sim.interface import DIAGNOSTICS_QOS, EVERY_OBSERVATION, LATCHED, profile
+from law_nav_sim.world import DEMO_WORLD
 
 
 class Lifecycle:
@@ -205,3 +206,39 @@ def test_beam_decoding_publishes_its_plan_on_plan():
     assert [(round(p.pose.position.x), round(-p.pose.position.y)) for p in plan.poses] == \
         [(p['x'], p['y']) for p in out['poses']]
     assert all(abs(yaw(p)) < 1e-9 for p in plan.poses)   # facing east all along
+
+
+def cells(plan):
+    return [(round(p.pose.position.x), round(-p.pose.position.y)) for p in plan.poses]
+
+
+def test_greedy_decoding_publishes_no_plan():
+    plans = []
+    with running(walker()) as (_, _, c):
+        plan = c.create_subscription(Path, 'plan', plans.append, profile(EVERY_OBSERVATION))
+        c.spin_until(lambda: plan.get_publisher_count() > 0, "the planner's /plan", TIMEOUT)
+        out = c.instruct('go forward', TIMEOUT)
+    assert (out['status'], out['actions'], plans) == ('stopped', WALK, [])
+
+
+def test_a_replan_replaces_the_plan(tmp_path):
+    """The sim's world lacks the hall (1, 0)-(2, 0) that the planner's copy (world demo) has: each
+    forward planned there is blocked, and the rest is planned again from (1, 0) with the moves left."""
+    walled = tmp_path / 'walled.xml'
+    walled.write_text(DEMO_WORLD.read_text().replace(
+        '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
+    plans = []
+    with running(walker(), 'decode:=beam', 'beam_width:=2', 'world:=demo', 'max_steps:=4',
+                 sim=[f'world:={walled}']) as (_, _, c):
+        plan = c.create_subscription(Path, 'plan', plans.append, profile(EVERY_OBSERVATION))
+        c.spin_until(lambda: plan.get_publisher_count() > 0, "the planner's /plan", TIMEOUT)
+        out = c.instruct('go forward', TIMEOUT)
+        c.spin_until(lambda: len(plans) == 4, 'four plans', TIMEOUT)
+        late = []
+        c.create_subscription(Path, 'plan', late.append, profile(LATCHED))
+        c.spin_until(lambda: late, 'the latched /plan', TIMEOUT)
+    assert (out['status'], out['actions'], out['replans']) == ('max_steps', ['forward'] * 4, 3)
+    assert [cells(p) for p in plans] == [[(0, 0), (1, 0), (2, 0), (3, 0)],   # the first plan, then
+                                         [(1, 0), (2, 0), (3, 0)],           # from (1, 0), 2 moves left,
+                                         [(1, 0), (2, 0)], [(1, 0)]]         # 1, and none
+    assert [cells(p) for p in late] == [[(1, 0)]]   # the last plan replaced the others
