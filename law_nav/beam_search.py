@@ -95,7 +95,8 @@ def start_beam(world, pose, reorient=False):
     """The hypotheses a search starts from: ``pose``, or ``pose`` turned each of the four ways.
 
     With ``reorient`` each of the four is ``pose`` turned to face one heading, its turns taken and
-    free (score 0).
+    free (score 0), in the order of the headings they face, so that the search (ties included) is
+    the same whichever way ``pose`` faces.
     """
     beam = []
     for turns in TURNS_TO_FACE if reorient else ((),):
@@ -103,7 +104,7 @@ def start_beam(world, pose, reorient=False):
         for turn in turns:
             poses.append(world.step(poses[-1], turn)[0])
         beam.append(Hypothesis(0.0, list(turns), poses))
-    return beam
+    return sorted(beam, key=lambda h: h.poses[-1].heading)   # by the heading faced: the same search from any
 
 
 @torch.inference_mode()

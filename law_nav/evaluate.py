@@ -132,15 +132,23 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
     ``reorient`` (beam): search these examples from all four headings (``folds.reorient_flags``).
 
     ``heading='all'`` runs the four start headings and returns their summaries under 'headings'
-    with their mean; the other keys then describe the convention run. ``lang`` None evaluates in the
+    with their mean; the other keys then describe the convention run. With ``reorient`` on, every
+    instruction whose start heading is unknown is searched from the same four seeds whatever its
+    start heading (``beam_search.start_beam``), so one run gives all four. ``lang`` None evaluates in the
     language the models were trained on (the first fold's; the other folds must share it).
     """
     check_split(split, start, heading, segmentation, speakers)
     if heading == 'all':
-        runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
-                            segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient,
-                            save_weight and h == 'convention')
-                for h in corpus.START_HEADINGS}
+        if reorient != 'off':    # every unknown start is searched from all four: each heading's run is one
+            one = evaluate(models, task, decode, beam, maps, limit, members, predictions, start, 'convention',
+                           segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient,
+                           save_weight)
+            runs = {h: {**one, 'heading': h} for h in corpus.START_HEADINGS}
+        else:
+            runs = {h: evaluate(models, task, decode, beam, maps, limit, members, predictions, start, h,
+                                segmentation, lang, speakers, speaker_weight, speaker_norm, split, reorient,
+                                save_weight and h == 'convention')
+                    for h in corpus.START_HEADINGS}
         keys = ('accuracy', 'unknown_start', 'unknown_start_landmark', 'unknown_start_no_landmark')
         mean = {k: sum(r[k] if k == 'accuracy' else r[k]['accuracy'] for r in runs.values()) / len(runs)
                 for k in keys}

@@ -89,7 +89,7 @@ def test_a_reoriented_search_ends_alike_from_every_start_heading():
     p, world = policy(members=2, seed=3), corpus.world('l')
     unknown = [e for e in corpus.load_single() if corpus.unknown_start(e) and e.map == 'l'][:6]
     for e in unknown:
-        ends, firsts = set(), set()
+        ends, firsts, searched = set(), set(), set()
         for heading in corpus.START_HEADINGS:
             start = corpus.with_start_heading(e, heading).start
             (best, *_), = beam_search.finals(p, [(world, start, SENTENCES[:2])], beam=4, max_steps=6,
@@ -102,7 +102,8 @@ def test_a_reoriented_search_ends_alike_from_every_start_heading():
             assert list(turns) in [list(t) for t in beam_search.TURNS_TO_FACE]     # the free turns first
             ends.add(best.poses[-1])
             firsts.add(best.segments()[0][1][0])                              # where sentence 1 begins
-        assert len(ends) == 1 and len(firsts) == 1
+            searched.add(repr((best.score, best.segments())))                  # the very same search
+        assert len(ends) == 1 and len(firsts) == 1 and len(searched) == 1
         plain = beam_search.decode(p, [(world, e.start, SENTENCES[:2])], beam=4, max_steps=6)
         assert beam_search.decode(p, [(world, e.start, SENTENCES[:2])], beam=4, max_steps=6,
                                   reorient=[False]) == plain

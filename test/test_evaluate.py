@@ -135,6 +135,19 @@ def test_tiny_training_run_then_evaluate_and_report(tmp_path, capsys):
     assert list(out['headings']) == list(corpus.START_HEADINGS)
     assert out['mean_over_headings']['accuracy'] == sum(r['accuracy'] for r in out['headings'].values()) / 4
     assert out['headings']['h']['unknown_start']['n'] > 0
+    # reoriented, one run stands for all four headings: it is what each heading's own run gives
+    common = ['evaluate', '--models', str(tmp_path / 'vdev'), '--decode', 'beam', '--beam', '3',
+              '--reorient', 'unknown', '--limit', '12', '--map', 'l', '--json']
+    for task in ('single', 'multi'):
+        alone = {}
+        for heading in corpus.START_HEADINGS:
+            assert cli.main([*common, '--task', task, '--start-heading', heading]) == 0
+            alone[heading] = json.loads(capsys.readouterr().out)
+        assert cli.main([*common, '--task', task, '--start-heading', 'all']) == 0
+        out = json.loads(capsys.readouterr().out)
+        for heading, r in alone.items():
+            assert {k: out['headings'][heading][k] for k in ('accuracy', 'per_map', 'unknown_start')} == \
+                {k: r[k] for k in ('accuracy', 'per_map', 'unknown_start')}, (task, heading)
     assert cli.main(['evaluate', '--models', str(tmp_path / 'nothing'), '--json']) == 1
     md, raw = tmp_path / 'RESULTS.md', tmp_path / 'results.json'
     readme = tmp_path / 'README.md'
