@@ -25,8 +25,9 @@ def setting(default, about):
 class Settings:
     """How the planner decodes and schedules; every field is a parameter of the planner node."""
 
-    decode: str = setting('beam', 'beam (plan on a copy of the world, execute, replan on mismatch) '
-                                  'or greedy (the live observation decides each step)')
+    decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
+                                    '(plan on a copy of the world as law-nav evaluate decodes, with '
+                                    'reorient and the speaker; execute; replan on mismatch)')
     beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
     reorient: str = setting('first', 'first: before its first move the robot may turn in place to '
                                      'face any heading, those turns free in the search, so the '

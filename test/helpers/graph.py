@@ -28,13 +28,8 @@ def warm_up(c):
 
 @contextmanager
 def planner_process(model, *params):
-    """Run a planner on ``model`` with ``-p name:=value`` parameters; interrupt it afterwards.
-
-    Without a ``decode:=`` among them it decodes greedily: these tests follow the planner step by
-    step (the default decoding, beam with reorientation and a speaker, has tests of its own).
-    """
-    chosen = [] if any(p.startswith('decode:=') for p in params) else ['decode:=greedy']
-    with sim_process(f'model:={model}', *chosen, *params, command=PLANNER) as planner:
+    """Run a planner on ``model`` with ``-p name:=value`` parameters; interrupt it afterwards."""
+    with sim_process(f'model:={model}', *params, command=PLANNER) as planner:
         yield planner
 
 

@@ -7,15 +7,11 @@ from law_nav_sim.episode import Episodes
 
 
 class InProcess:
-    """A Planner wired straight to an Episodes sim: each action is answered at once.
-
-    It decodes greedily unless ``decode`` is given (these tests follow the planner step by step).
-    """
+    """A Planner wired straight to an Episodes sim: each action is answered at once."""
 
     def __init__(self, policy, **settings):
         self.sim, self.outcomes = Episodes(), queue.Queue()
-        self.planner = Planner(policy, Settings(**{'decode': 'greedy', **settings}), self.act,
-                               self.outcomes.put)
+        self.planner = Planner(policy, Settings(**settings), self.act, self.outcomes.put)
 
     def act(self, action):
         self.planner.observe(self.sim.act(action)[0])
