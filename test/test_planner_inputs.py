@@ -4,7 +4,12 @@ import json
 import pytest
 from helpers import graph
 from helpers.models import walker
+from helpers.processes import sim_process
 from std_msgs.msg import String
+
+from law_nav.ros.planner_client import PlannerClient
+from law_nav_sim.episode import observation_problem
+from law_nav_sim.interface import LATCHED, profile
 
 
 @pytest.fixture(scope='module')
@@ -77,3 +82,36 @@ def test_queue_policy_queues_one_and_rejects_the_overflow(queueing):
     assert (a['status'], a['actions'], a['final_pose']) == ('stopped', graph.WALK, graph.AT_WALL)
     assert (b['status'], b['actions'], b['poses']) == ('stopped', [], [graph.AT_WALL])   # at the wall
     assert list(c.outcomes)[-3:] == ['C', 'A', 'B']
+
+
+class Tolerant(PlannerClient):
+    """A client that passes over what is not an observation on /observation instead of failing on it."""
+
+    def _on_observation(self, msg):
+        try:
+            observation = json.loads(msg.data)
+        except ValueError:
+            return
+        if not observation_problem(observation):
+            self.observation = observation
+
+
+def test_an_observation_that_is_not_one_is_logged_and_ignored():
+    """Each is logged; the next instruction runs from the sim's true state (none of them is taken
+    for the latest observation, not even one with a seq far ahead)."""
+    with sim_process(), graph.planner_process(walker()) as planner, graph.client(cls=Tolerant) as c:
+        seq = graph.warm_up(c)
+        ahead = {**c.observation, 'seq': seq + 1000, 'pose': {'x': 9, 'y': 9, 'heading': 45}}
+        bad = {'not JSON': "ignored an /observation that is not JSON: 'not JSON'",
+               '[1, 2]': 'ignored a malformed /observation: an observation must be a JSON object, not list',
+               '{"seq": 7, "episode": 1}': 'ignored a malformed /observation: "step" must be an integer',
+               json.dumps(ahead): 'ignored a malformed /observation: "pose" must be {"x", "y", "heading"}'}
+        garbage = c.create_publisher(String, 'observation', profile(LATCHED))
+        c.spin_until(lambda: garbage.get_subscription_count() == 2, "the planner's /observation and ours",
+                     graph.TIMEOUT)
+        for data, logged in bad.items():
+            garbage.publish(String(data=data))
+            c.spin_until(lambda line=logged: line in planner.output(), f'the log {logged!r}', graph.TIMEOUT)
+        out = c.instruct('go forward', graph.TIMEOUT, min_seq=seq)
+    assert (out['status'], out['actions'], out['final_pose']) == ('stopped', graph.WALK, graph.AT_WALL)
+    assert out['poses'][0] == {'x': 0, 'y': 0, 'heading': 90}

@@ -5,7 +5,7 @@ import sys
 from contextlib import contextmanager
 
 from helpers.processes import sim_process
-from law_nav.ros.planner_client import planner_client
+from law_nav.ros.planner_client import PlannerClient, planner_client
 
 PLANNER = [sys.executable, '-m', 'law_nav.ros.planner_node']
 TIMEOUT = 60.0   # generous: the machine is shared with training runs
@@ -34,9 +34,9 @@ def planner_process(model, *params):
 
 
 @contextmanager
-def client(sim=True):
-    """A PlannerClient matched with the planner (and, if ``sim``, with the sim's observation)."""
-    with planner_client('law_nav_test') as c:
+def client(sim=True, cls=PlannerClient):
+    """A ``cls`` client matched with the planner (and, if ``sim``, with the sim's observation)."""
+    with planner_client('law_nav_test', cls) as c:
         if sim:
             c.wait_ready(STARTUP)
         c.wait_planner(STARTUP)
