@@ -9,8 +9,9 @@ from conftest import REPO, needs_corpus
 from geometry_msgs.msg import Pose2D
 from helpers.processes import SIM, sim_process
 from rclpy.context import Context
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from law_nav_sim.client import SimClient, connect
@@ -189,3 +190,21 @@ def test_episode_end_arrives_before_the_stopped_observation(demo):
         both = [('end', episode), ('stopped', episode)]
         demo.spin_until(lambda e=both: all(x in order for x in e), 'the end of the episode')
         assert [entry for entry in order if entry[1] == episode] == both
+
+
+def test_a_best_effort_action_publisher_does_not_match(demo):
+    """msg_docs/action.md: the sim's reliable /action subscription refuses it, so what it publishes
+    never arrives; the next action of a reliable publisher is the one the sim answers."""
+    refused = []
+    best_effort = demo.create_publisher(
+        String, 'action', QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+        event_callbacks=PublisherEventCallbacks(incompatible_qos=refused.append))
+    demo.spin_until(lambda: refused, 'the incompatible QoS event of the best-effort publisher')
+    assert QoSPolicyKind(refused[-1].last_policy_kind) == QoSPolicyKind.RELIABILITY
+    assert (best_effort.get_subscription_count(), demo.action_pub.get_subscription_count()) == (0, 1)
+    before = demo.observation
+    best_effort.publish(String(data='forward'))
+    after = demo.act('left')
+    assert (after['seq'], after['last_action'], after['pose']) == \
+        (before['seq'] + 1, 'left', {'x': 0, 'y': 0, 'heading': 0})
+    demo.destroy_publisher(best_effort)
