@@ -1,6 +1,8 @@
 """Nodes end on Ctrl-C and SIGTERM whenever the signal comes, and spin() outlasts no shutdown."""
+import linecache
 import random
 import signal
+import sys
 import threading
 import time
 
@@ -13,6 +15,17 @@ from helpers.processes import RECORDER, SIM, STOP_TIMEOUT, sim_process
 from law_nav_sim import node_main
 
 
+def waiting(thread):
+    """Whether ``thread`` is inside an executor's wait for work (rclpy's wait set)."""
+    frame = sys._current_frames().get(thread.ident)
+    while frame is not None:
+        if frame.f_code.co_name == '_wait_for_ready_callbacks' and \
+                'wait_set.wait(' in linecache.getline(frame.f_code.co_filename, frame.f_lineno):
+            return True
+        frame = frame.f_back
+    return False
+
+
 def test_spin_ends_on_a_shutdown_that_wakes_nothing():
     """rclpy's signal handler shuts the context down without waking the executor (it wakes it
     just before): with rclpy.spin an idle node then waits for ever; node_main.spin returns."""
@@ -21,7 +34,9 @@ def test_spin_ends_on_a_shutdown_that_wakes_nothing():
     node = rclpy.create_node('idle', context=context)   # no timer, no subscription: no work at all
     spinning = threading.Thread(target=node_main.spin, args=(node,), daemon=True)
     spinning.start()
-    time.sleep(2 * node_main.WAKE)   # the executor is waiting
+    deadline = time.monotonic() + 60
+    while not waiting(spinning):   # until the executor waits for work
+        assert spinning.is_alive() and time.monotonic() < deadline
     with context.handle:
         context.handle.shutdown()     # as the signal handler does: no on_shutdown callback runs
     spinning.join(10 * node_main.WAKE)
