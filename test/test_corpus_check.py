@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 from conftest import REPO, needs_corpus
-from helpers.processes import LAW_NAV
+from helpers.processes import LAW_NAV, copy_source
 
 from law_nav_sim.world import CORPUS_WORLDS, DEMO_WORLD
 
@@ -62,21 +62,27 @@ def without_corpus_setting(**extra):
     return {**env, **extra}
 
 
-@needs_corpus
 def test_the_default_corpus_is_found_from_the_checkout_not_the_working_directory(tmp_path):
-    """A decoy ../shared/sail beside the working directory is not read; the one beside the
-    checkout is, and `law-nav corpus check` finds it from anywhere."""
-    (tmp_path / 'shared' / 'sail' / 'maps').mkdir(parents=True)   # an empty corpus, cwd-relative
-    cwd = tmp_path / 'elsewhere'
+    """A copy of the checkout with a corpus of one map (the demo world as grid) beside it, and a
+    decoy ../shared/sail beside the working directory: the one beside the checkout is read, from
+    anywhere, whatever corpus this machine has."""
+    checkout = copy_source(tmp_path / 'checkout')
+    beside = tmp_path / 'shared' / 'sail'
+    (beside / 'maps' / 'chen_mooney').mkdir(parents=True)
+    shutil.copy(DEMO_WORLD, beside / 'maps' / 'chen_mooney' / CORPUS_WORLDS['grid'])
+    (tmp_path / 'away' / 'shared' / 'sail' / 'maps').mkdir(parents=True)   # the decoy, cwd-relative
+    cwd = tmp_path / 'away' / 'elsewhere'
     cwd.mkdir()
-    env = without_corpus_setting(PYTHONPATH=str(REPO))
+    env = without_corpus_setting(PYTHONPATH=str(checkout))
     done = subprocess.run([sys.executable, '-c', LOAD], capture_output=True, text=True, timeout=120,
                           cwd=cwd, env=env)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.splitlines() == [str(REPO.parent / 'shared' / 'sail'), '28']   # grid's nodes
+    assert done.stdout.splitlines() == [str(beside), '12']   # the demo world's nodes
     checked = subprocess.run(CHECK + ['--json'], capture_output=True, text=True, timeout=120,
                              cwd=cwd, env=env)
-    assert checked.returncode == 0 and json.loads(checked.stdout)['usable'], checked.stdout
+    report = json.loads(checked.stdout)
+    assert report['folder'] == str(beside) and not report['usable']   # one map is not a corpus
+    assert [f['ok'] for f in report['files'] if f['path'].endswith('map-grid.xml')] == [True]
 
 
 def test_a_package_with_no_corpus_beside_it_says_to_set_law_nav_data(tmp_path):
