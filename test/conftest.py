@@ -119,9 +119,12 @@ def domain(request):
 
 
 # -- the ROS tests: every module that starts nodes and talks to them over DDS (`pytest -m ros`) --------
-ROS_MODULES = {'test_sim_node', 'test_sim_promises', 'test_sim_startup', 'test_msg_docs',
+# (test_conftest checks the list against what each module's code starts)
+ROS_MODULES = {'test_sim_node', 'test_sim_promises', 'test_sim_startup', 'test_sim_rviz', 'test_msg_docs',
                'test_planner_live', 'test_planner_inputs', 'test_planner_reading', 'test_planner_docs',
-               'test_planner_reset', 'test_planner_demo', 'test_bag_recorder', 'test_node_shutdown'}
+               'test_planner_reset', 'test_planner_demo', 'test_planner_lifecycle', 'test_planner_mandarin',
+               'test_planner_startup', 'test_planner_packaging', 'test_packaging', 'test_bag_recorder',
+               'test_bag_record', 'test_node_shutdown', 'test_soak', 'test_launch', 'test_discovery_server'}
 
 
 def pytest_configure(config):

@@ -1,5 +1,6 @@
 """The test set-up itself: corpus skips are visible, CI fails on a skip, a wrong LAW_NAV_DATA is an
-error, and concurrent pytest processes never share a ROS domain."""
+error, concurrent pytest processes never share a ROS domain, and the ros marker is where nodes start."""
+import ast
 import os
 import shutil
 import subprocess
@@ -83,3 +84,43 @@ def test_concurrent_leases_never_share_a_domain():
     assert len(taken) == 40 and len(set(taken)) == 40
     mine = conftest.lease_domain()   # the holders have exited: their leases are free again
     conftest.release_domain(mine)
+
+
+# What starts nodes: the helpers that run a sim, a planner or a recorder (or the soak's whole stack),
+# and the law-nav commands that start them (LAW_NAV followed by the command's name).
+NODE_HELPERS = {'sim_process', 'planner_process', 'running', 'frozen_sim', 'SIM', 'PLANNER', 'RECORDER',
+                'reliability'}
+NODE_COMMANDS = {'demo', 'record', 'up', 'soak', 'bench-planner'}
+
+
+def command(node):
+    """The names and strings of a list or a ``X + [...]`` expression, in order: [LAW_NAV, 'demo', ...]."""
+    if isinstance(node, ast.BinOp) and isinstance(node.right, ast.List):
+        items = [node.left, *node.right.elts]
+    elif isinstance(node, ast.List):
+        items = node.elts
+    else:
+        return []
+    items = [e.value if isinstance(e, ast.Starred) else e for e in items]
+    return [e.id if isinstance(e, ast.Name) else getattr(e, 'value', None) for e in items]
+
+
+def starts_nodes(tree):
+    """Whether a test module's syntax tree uses a node helper or runs a law-nav command that starts nodes."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and node.id in NODE_HELPERS or \
+                isinstance(node, ast.Attribute) and node.attr in NODE_HELPERS:
+            return True
+        words = command(node)
+        if any(a == 'LAW_NAV' and b in NODE_COMMANDS for a, b in zip(words, words[1:])):
+            return True
+    return False
+
+
+def test_the_ros_marker_is_on_every_module_that_starts_nodes_and_only_there():
+    found = {path.stem for path in (REPO / 'test').glob('test_*.py')
+             if starts_nodes(ast.parse(path.read_text()))}
+    assert found == conftest.ROS_MODULES
+    lines = ['DEMO = [*LAW_NAV, "demo"]', 'run(LAW_NAV + ["record", "--bag"])', 'run([*LAW_NAV, "score"])',
+             'with graph.running(walker()) as (sim, planner, c): pass', 'corpus.world("demo")']
+    assert [starts_nodes(ast.parse(line)) for line in lines] == [True, True, False, True, False]
