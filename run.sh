@@ -16,6 +16,6 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 cmd=${1:-demo}; shift || true
 case "$cmd" in
   demo) exec law-nav demo "$@" ;;
-  test) ruff check . && exec python -m pytest -q "$@" ;;
+  test) ruff check . && exec python -m pytest -q --durations=15 "$@" ;;
   *) echo "usage: ./run.sh demo [args] | ./run.sh test [pytest args]" >&2; exit 2 ;;
 esac

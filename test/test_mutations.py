@@ -72,7 +72,8 @@ def results(folder, tests):
     The outcomes of a node id are those of its parametrizations: 'passed', 'failed', 'error' or
     'skipped'. The copy's own code is the one imported (PYTHONPATH; checked).
     """
-    env = {**os.environ, 'PYTHONPATH': str(folder)}
+    path = [str(folder)] + ([os.environ['PYTHONPATH']] if os.environ.get('PYTHONPATH') else [])
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join(path)}   # the copy first
     where = subprocess.run([sys.executable, '-c', 'import law_nav, law_nav_sim; '
                             'print(law_nav.__file__); print(law_nav_sim.__file__)'],
                            capture_output=True, text=True, env=env, cwd=folder, check=True)
