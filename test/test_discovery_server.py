@@ -1,22 +1,33 @@
-"""The sim and the planner find each other through a Fast DDS discovery server (msg_docs/hosts.md).
+"""msg_docs/hosts.md on loopback: a domain is a graph of its own, DDS uses the domain's UDP ports, and
+the sim and the planner find each other through a Fast DDS discovery server.
 
-On loopback: a ``fastdds discovery`` server on 127.0.0.1, and ``law-nav demo`` (the sim and the
-planner as two processes) with ROS_DISCOVERY_SERVER pointing at it.
+Processes with ROS_DISCOVERY_SERVER pointing at 127.0.0.1 meet nobody until a
+``fastdds discovery`` server runs there (so simple discovery is off); then a client meets the sim,
+and ``law-nav demo`` (the sim and the planner as two processes) runs through a server.
 """
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-from conftest import REPO
+from conftest import REPO, ros_domain
+from helpers.graph import STARTUP, TIMEOUT
 from helpers.models import walker
-from helpers.processes import LAW_NAV
+from helpers.processes import LAW_NAV, sim_process
+
+from law_nav.ros.planner_client import planner_client
+from law_nav_sim.client import SimClient, connect
 
 FASTDDS = shutil.which('fastdds') or str(Path(sys.executable).with_name('fastdds'))
+# How long a sim and a client that must not meet are given to meet: on one domain, with simple
+# discovery, they match on localhost in well under a second.
+ALONE = 10.0
 
 
 def free_udp_port():
@@ -25,24 +36,61 @@ def free_udp_port():
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def discovery_server():
-    port = free_udp_port()
+def udp_ports(pid):
+    """The UDP ports that process ``pid`` has bound."""
+    inodes = set()
+    for fd in Path(f'/proc/{pid}/fd').iterdir():
+        target = os.readlink(fd)
+        if target.startswith('socket:['):
+            inodes.add(target[len('socket:['):-1])
+    rows = [row.split() for table in ('udp', 'udp6')
+            for row in Path(f'/proc/{pid}/net/{table}').read_text().splitlines()[1:]]
+    return {int(cols[1].rsplit(':', 1)[1], 16) for cols in rows if cols[9] in inodes}
+
+
+def test_a_domain_is_a_graph_of_its_own_on_its_own_udp_ports(domain):
+    with sim_process() as sim:
+        with ros_domain() as other, planner_client('law_nav_other_domain', SimClient) as c:
+            c.spin_until(lambda: '[sim]: ready' in sim.output(), 'the sim ready', STARTUP)
+            with pytest.raises(TimeoutError):   # a client on another domain never meets the sim
+                c.wait_ready(ALONE)
+        assert other != domain
+        with connect('law_nav_same_domain', TIMEOUT) as c:   # one on the sim's domain does
+            assert c.observation['result'] == 'reset'
+        ports = udp_ports(sim.proc.pid)
+        assert {p for p in ports if 7400 + 250 * domain <= p < 7400 + 250 * (domain + 1)}, ports
+
+
+@contextmanager
+def discovery_server(port):
+    """A discovery server on 127.0.0.1:``port``: ``fastdds`` (a shell script that runs a Python
+    script that runs the server) in a process group of its own, all of which is ended afterwards."""
     server = subprocess.Popen([FASTDDS, 'discovery', '-i', '0', '-l', '127.0.0.1', '-p', str(port)],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              start_new_session=True)
     try:
         assert 'Server is running' in server.stdout.readline() + server.stdout.readline()
-        yield f'127.0.0.1:{port}'
+        yield
     finally:
-        server.terminate()
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(30)
 
 
-def test_the_demo_runs_through_a_discovery_server(discovery_server, domain):
-    env = {**os.environ, 'ROS_DISCOVERY_SERVER': discovery_server, 'ROS_DOMAIN_ID': str(domain)}
-    done = subprocess.run([*LAW_NAV, 'demo', '--model', str(walker()),
-                           '--instruction', 'go forward', '--json'],
-                          capture_output=True, text=True, timeout=300, env=env, cwd=REPO)
+def test_the_graph_meets_through_the_discovery_server_only(monkeypatch):
+    port = free_udp_port()
+    monkeypatch.setenv('ROS_DISCOVERY_SERVER', f'127.0.0.1:{port}')   # for this client and children
+    with sim_process() as sim, planner_client('law_nav_discovery', SimClient) as c:
+        c.spin_until(lambda: '[sim]: ready' in sim.output(), 'the sim ready', STARTUP)
+        with pytest.raises(TimeoutError):
+            c.wait_ready(ALONE)
+        assert c.action_pub.get_subscription_count() == 0 and c.observation is None
+        with discovery_server(port):
+            assert c.wait_ready(TIMEOUT)['result'] == 'reset'
+    port = free_udp_port()   # a server of its own for the demo
+    monkeypatch.setenv('ROS_DISCOVERY_SERVER', f'127.0.0.1:{port}')
+    with discovery_server(port):
+        done = subprocess.run([*LAW_NAV, 'demo', '--model', str(walker()), '--instruction', 'go forward',
+                               '--json'], capture_output=True, text=True, timeout=300, cwd=REPO)
     assert done.returncode == 0, done.stderr
     outcome = json.loads(done.stdout.splitlines()[-1])
-    assert outcome['status'] == 'stopped' and outcome['actions'], outcome
+    assert outcome['status'] == 'stopped' and outcome['actions'] == ['forward'] * 3, outcome
