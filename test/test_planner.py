@@ -239,7 +239,7 @@ def test_a_min_seq_never_reached_ends_the_instruction_timeout():
     loop = InProcess(load_policy(walker()), observation_timeout=0.5)
     loop.reset('demo', [0, 0, 90])   # observation seq 1
     out = loop.run('{"id": "late", "text": "go forward", "min_seq": 5}')
-    assert (out['status'], out['actions'], out['final_pose']) == ('timeout', [], None)
+    assert (out['status'], out['actions'], out['final_pose'], out['final_seq']) == ('timeout', [], None, None)
     assert out['reason'] == 'no observation with seq >= 5 (min_seq) within 0.5 s; the latest is seq 1'
     loop.planner.close()
 
@@ -249,7 +249,8 @@ def test_an_instruction_with_a_min_seq_that_is_no_integer_is_rejected(min_seq):
     loop = InProcess(load_policy(walker()))
     loop.reset('demo', [0, 0, 90])
     out = loop.run(f'{{"id": "m", "text": "go forward", "min_seq": {min_seq}}}')
-    assert (out['id'], out['status'], out['actions'], out['final_pose']) == ('m', 'rejected', [], None)
+    assert (out['id'], out['status'], out['actions'], out['final_pose'], out['final_seq']) == \
+        ('m', 'rejected', [], None, None)
     assert out['reason'] == 'a JSON instruction\'s "min_seq" must be an integer'
     assert loop.sim.seq == 1   # nothing was sent to the sim
     loop.planner.close()
