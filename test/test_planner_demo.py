@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO
 from helpers.graph import AT_WALL, WALK
-from helpers.models import mandarin_model, walker
+from helpers.models import mandarin_model, walker, wanderer
 from helpers.processes import LAW_NAV
 
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS
@@ -57,6 +57,19 @@ def test_demo_json_walks_and_ends_with_the_outcome(domain):
     assert 'action: forward -> observation 3: (2, 0) facing east, ok, at the lamp' in lines
     assert 'action: stop -> observation 5: (3, 0) facing east, stopped' in lines
     assert lines[-2].startswith('outcome: stopped: stopped after 3 actions (2 sentences)')
+    assert leftovers(domain) == []
+
+
+def test_demo_exits_0_when_the_planner_runs_out_of_steps_and_1_when_it_rejects(domain):
+    """The wanderer never stops: 50 moves (max_steps) and status 0; an instruction without words is
+    rejected: status 1."""
+    done = run_demo('--json', '--model', str(wanderer()), '--instruction', 'go forward', domain=domain)
+    assert done.returncode == 0, done.stderr
+    outcome = json.loads(done.stdout.splitlines()[-1])
+    assert (outcome['status'], len(outcome['actions'])) == ('max_steps', 50)
+    assert outcome['reason'].startswith('sentence 1 of 1 reached max_steps (50) without stopping')
+    done = run_demo('--json', '--model', str(walker()), '--instruction', '...', domain=domain)
+    assert done.returncode == 1 and json.loads(done.stdout.splitlines()[-1])['status'] == 'rejected'
     assert leftovers(domain) == []
 
 

@@ -20,7 +20,7 @@ class Lifecycle:
     """The planner's lifecycle services and its /diagnostics, from a PlannerClient."""
 
     def __init__(self, c):
-        self.c, self.diagnostics = c, []
+        self.c, self.diagnostics, self.messages = c, [], []   # planner statuses, their arrays
         self.change = c.create_client(ChangeState, '/planner/change_state')
         self.get = c.create_client(GetState, '/planner/get_state')
         c.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, profile(DIAGNOSTICS_QOS))
@@ -28,7 +28,9 @@ class Lifecycle:
                      'lifecycle services', TIMEOUT)
 
     def _on_diagnostics(self, msg):
-        self.diagnostics += [s for s in msg.status if s.name == 'planner']
+        if mine := [s for s in msg.status if s.name == 'planner']:
+            self.diagnostics += mine
+            self.messages.append(msg)
 
     def state(self):
         return self.c.call(self.get.call_async(GetState.Request()), 'get_state', TIMEOUT).current_state.label
@@ -158,6 +160,9 @@ def test_diagnostics_warn_while_no_sim_is_connected():
         level, values = life.until(state='active', sim_connected='False')
         assert (level, values['running'], values['queue_length']) == (DiagnosticStatus.WARN, '', '0')
         assert life.diagnostics[-1].message == 'active, no sim on /action, 0 instructions waiting'
+        life.status()
+        stamps = [m.header.stamp.sec + m.header.stamp.nanosec / 1e9 for m in life.messages[-2:]]
+        assert 0.5 < stamps[1] - stamps[0] < 1.5   # once a second
         with sim_process():
             level, _ = life.until(state='active', sim_connected='True')
             assert level == DiagnosticStatus.OK
