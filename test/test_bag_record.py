@@ -3,6 +3,7 @@ import json
 import os
 import re
 import signal
+import sqlite3
 import subprocess
 import time
 from pathlib import Path
@@ -49,6 +50,16 @@ def finished_files(path):
         return len(bag.read_metadata(path)['relative_file_paths'])
     except bag.BagError:
         return 0
+
+
+def episodes_per_file(path):
+    """How many /episode messages each storage file of a sqlite3 bag holds, in order."""
+    counts = []
+    for name in bag.read_metadata(path)['relative_file_paths']:
+        with sqlite3.connect(path / name) as db:
+            counts += db.execute("SELECT count(*) FROM messages JOIN topics ON messages.topic_id = topics.id "
+                                 "WHERE topics.name = '/episode'").fetchone()
+    return counts
 
 
 def recording_underway(models, path, *options, maps=(HELD_OUT,)):
@@ -164,6 +175,9 @@ def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_p
     assert status == 0, err
     assert bag.read_metadata(path)['storage_identifier'] == 'sqlite3'
     assert_scores_like_evaluate(models, path, 'multi', 5, tmp_path)
+    # --split 1: a file per episode, and one for the episode the kill cut short (possibly none)
+    episodes = episodes_per_file(path)
+    assert set(episodes) <= {0, 1} and sum(episodes) >= 5, episodes
 
 
 def test_a_killed_sim_is_reported_and_the_bag_stays_readable(models, tmp_path):
