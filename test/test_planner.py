@@ -27,7 +27,7 @@ def as_poses(outcome):
 @pytest.mark.parametrize('decode, singles, paragraphs', [('greedy', 40, 5), ('beam', 15, 4)])
 def test_closed_loop_equals_offline_decoding_in_process(decode, singles, paragraphs):
     policy = load_policy(held_out_model())
-    loop = InProcess(policy, decode=decode, beam_width=4)
+    loop = InProcess(policy, decode=decode, beam_width=4, reorient='off')
     world = corpus.world(HELD_OUT)
     for e in held_out_sample(corpus.load_single(), singles) + \
             held_out_sample(corpus.load_paragraphs(), paragraphs):
@@ -43,21 +43,29 @@ def test_closed_loop_equals_offline_decoding_in_process(decode, singles, paragra
 
 
 @needs_corpus
-def test_beam_plan_is_beam_search_follow_cut_into_sentences():
+def test_the_best_hypothesis_cut_into_sentences_is_beam_search_follow():
     policy = load_policy(held_out_model())
     world = corpus.world(HELD_OUT)
     for e in held_out_sample(corpus.load_paragraphs(), 6):
         sentences = [corpus.tokenize(s) for s in corpus.split_sentences(e.text)]
-        segments = beam_search.plan(policy, world, e.start, sentences, 4, [MAX_STEPS] * len(sentences))
-        actions, poses = beam_search.follow(policy, world, e.start, sentences, 4)
-        assert len(segments) == len(sentences)
-        assert [a for seg, _ in segments for a in seg] == actions
-        assert [segments[0][1][0]] + [p for _, ps in segments for p in ps[1:]] == poses
+        for reorient in (False, True):
+            [[best, *_]] = beam_search.finals(policy, [(world, e.start, sentences)], 4, MAX_STEPS,
+                                              reorient=[reorient])
+            actions, poses = best.actions, best.poses
+            if not reorient:
+                assert (actions, poses) == beam_search.follow(policy, world, e.start, sentences, 4)
+            executed = best.segments(turns=True)
+            assert len(executed) == len(best.segments()) == len(sentences)
+            assert [a for seg, _ in executed for a in seg] == actions
+            assert [executed[0][1][0]] + [p for _, ps in executed for p in ps[1:]] == poses
+            turns = actions[:best.starts[0]]
+            assert set(turns) <= {'left', 'right'} and len(turns) <= 2 and (reorient or not turns)
+            assert best.segments()[0] == (executed[0][0][len(turns):], executed[0][1][len(turns):])
 
 
 def test_walker_walks_to_the_wall_in_both_decoders():
     for decode in ('greedy', 'beam'):
-        loop = InProcess(load_policy(walker()), decode=decode)
+        loop = InProcess(load_policy(walker()), decode=decode, reorient='off')
         loop.reset('demo', [0, 0, 90])
         out = loop.run('go forward')
         assert (out['status'], out['actions']) == ('stopped', ['forward'] * 3), decode
@@ -71,12 +79,12 @@ def test_beam_replans_from_the_actual_pose_when_the_sim_differs(tmp_path):
     walled = tmp_path / 'walled.xml'
     walled.write_text(DEMO_WORLD.read_text().replace(
         '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
-    loop = InProcess(load_policy(walker()), decode='beam', world='demo', max_steps=6)
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo', max_steps=6, reorient='off')
     loop.reset(str(walled), [0, 0, 90])
     out = loop.run('go forward')
     assert out['actions'] == ['forward'] * 6 and out['replans'] == 5
     assert out['status'] == 'max_steps' and out['final_pose'] == {'x': 1, 'y': 0, 'heading': 90}
-    greedy_loop = InProcess(load_policy(walker()), max_steps=6)
+    greedy_loop = InProcess(load_policy(walker()), decode='greedy', max_steps=6)
     greedy_loop.reset(str(walled), [0, 0, 90])
     out = greedy_loop.run('go forward')   # greedy sees the wall in the live view
     assert (out['status'], out['actions']) == ('stopped', ['forward'])
@@ -89,7 +97,7 @@ def test_beam_on_a_world_without_the_pose_is_rejected(tmp_path):
     node, edge = '<node x="4" y="0" item=""/>', '<edge node1="3,0" node2="4,0" wall="fish" floor="blue"/>'
     bigger.write_text(DEMO_WORLD.read_text().replace('</nodes>', node + '</nodes>')
                       .replace('</edges>', edge + '</edges>'))
-    loop = InProcess(load_policy(walker()), decode='beam', world='demo')
+    loop = InProcess(load_policy(walker()), decode='beam', world='demo', reorient='off')
     loop.reset(str(bigger), [4, 0, 270])
     out = loop.run('go forward')
     assert out['status'] == 'rejected' and out['actions'] == []
@@ -176,7 +184,7 @@ def test_a_sim_restarted_before_it_answered_the_first_action_ends_the_run():
 
 
 def test_no_sim_times_out_then_works_once_it_answers():
-    loop = InProcess(load_policy(walker()), observation_timeout=0.2)
+    loop = InProcess(load_policy(walker()), decode='greedy', observation_timeout=0.2)
     out = loop.run('go forward')
     assert out['status'] == 'timeout' and 'is the sim running' in out['reason']
     assert out['final_pose'] is None and out['actions'] == []
@@ -186,7 +194,7 @@ def test_no_sim_times_out_then_works_once_it_answers():
 
 
 def test_automatic_ids_have_their_own_namespace():
-    loop = InProcess(load_policy(walker()))
+    loop = InProcess(load_policy(walker()), decode='greedy')
     loop.reset('demo', [0, 0, 90])
     ids = [loop.run(data)['id'] for data in
            ('go', '{"id": "1", "text": "go"}', '{"text": "go"}', '{"id": 2, "text": "go"}', '',
@@ -253,4 +261,28 @@ def test_an_instruction_with_a_min_seq_that_is_no_integer_is_rejected(min_seq):
         ('m', 'rejected', [], None, None)
     assert out['reason'] == 'a JSON instruction\'s "min_seq" must be an integer'
     assert loop.sim.seq == 1   # nothing was sent to the sim
+    loop.planner.close()
+
+
+def test_an_instructions_reorient_overrides_the_planners():
+    """The walker (forward until blocked) from the demo start under beam decoding: reoriented, the
+    free turn to face the north wall and stop at once is its best route; not, it walks east."""
+    for setting, default in (('first', ['left']), ('off', WALK)):
+        loop = InProcess(load_policy(walker()), decode='beam', reorient=setting)
+        cases = (('', default), (', "reorient": true', ['left']), (', "reorient": false', WALK))
+        for asked, actions in cases:
+            loop.reset('demo', [0, 0, 90])
+            out = loop.run(f'{{"text": "go forward"{asked}}}')
+            assert (out['status'], out['actions']) == ('stopped', actions), (setting, asked)
+        loop.planner.close()
+
+
+def test_greedy_rejects_an_instruction_that_asks_to_reorient():
+    loop = InProcess(load_policy(walker()), decode='greedy')
+    loop.reset('demo', [0, 0, 90])
+    out = loop.run('{"id": "r", "text": "go forward", "reorient": true}')
+    assert (out['id'], out['status'], out['actions']) == ('r', 'rejected', [])
+    assert out['reason'] == '"reorient": true needs decode beam (greedy decides each step as the robot faces)'
+    out = loop.run('{"id": "f", "text": "go forward", "reorient": false}')
+    assert (out['status'], out['actions']) == ('stopped', WALK)
     loop.planner.close()

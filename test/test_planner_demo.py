@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REPO
+from conftest import REPO, needs_corpus
 from helpers.graph import AT_WALL, WALK
 from helpers.models import mandarin_model, walker, wanderer
 from helpers.processes import LAW_NAV
@@ -63,7 +63,8 @@ def test_demo_json_walks_and_ends_with_the_outcome(domain):
 def test_demo_exits_0_when_the_planner_runs_out_of_steps_and_1_when_it_rejects(domain):
     """The wanderer never stops: 50 moves (max_steps) and status 0; an instruction without words is
     rejected: status 1."""
-    done = run_demo('--json', '--model', str(wanderer()), '--instruction', 'go forward', domain=domain)
+    done = run_demo('--json', '--model', str(wanderer()), '--decode', 'greedy', '--instruction', 'go forward',
+                    domain=domain)
     assert done.returncode == 0, done.stderr
     outcome = json.loads(done.stdout.splitlines()[-1])
     assert (outcome['status'], len(outcome['actions'])) == ('max_steps', 50)
@@ -109,6 +110,7 @@ def test_demo_stops_its_children_when_terminated(domain):
     assert leftovers(domain) == []
 
 
+@needs_corpus   # the tiny Mandarin model is trained on the corpus
 def test_demo_follows_mandarin_with_a_mandarin_model(domain):
     model = str(mandarin_model('tiny'))
     for args, text in ((['--instruction', '左转。往前走两段'], '左转。往前走两段'),

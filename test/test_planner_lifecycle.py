@@ -3,12 +3,23 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from helpers import graph
-from helpers.graph import AT_WALL, PATIENT, TIMEOUT, WALK, first_action_of, paused, planner_process, running
+from helpers.graph import (
+    AT_WALL,
+    PATIENT,
+    TIMEOUT,
+    WALK,
+    client,
+    first_action_of,
+    paused,
+    planner_process,
+    running,
+)
 from helpers.models import walker
 from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Path
+from std_msgs.msg import String
 
 from law_nav.ros.planner_client import planner_client
 from law_nav.wire import STATUSES
@@ -176,15 +187,12 @@ def test_shutdown_stops_the_worker_and_a_running_instruction_gets_no_outcome():
         with paused(sim):
             first_action_of(c, 'go forward', 'inflight', min_seq=seq)
             assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)   # returns once it stopped
-            assert life.state() == 'finalized'
-        c.spin_until(lambda: not served(c), 'the planner endpoints removed', TIMEOUT)
-        assert life.status()[1]['state'] == 'finalized'
-        assert planner.interrupt() == 0
+            assert planner.proc.wait(TIMEOUT) == 0   # then the process ends: its log is whole
         log = planner.output()
     assert 'inflight' not in c.outcomes
     assert not [line for line in log.splitlines() if 'instruction inflight: ' in line
                 and line.split('instruction inflight: ')[1].startswith(tuple(STATUSES))]
-    assert 'Traceback' not in log
+    assert 'finalized (shutdown transition): exiting' in log and 'Traceback' not in log
 
 
 def test_autostart_serves_at_once_and_reports_active():
@@ -201,7 +209,7 @@ def yaw(msg):
 
 def test_beam_decoding_publishes_its_plan_on_plan():
     plans = []
-    with running(walker(), 'decode:=beam', 'beam_width:=2') as (_, _, c):
+    with running(walker(), 'decode:=beam', 'reorient:=off', 'beam_width:=2') as (_, _, c):
         c.create_subscription(Path, 'plan', plans.append, profile(LATCHED))
         out = c.instruct('go forward', TIMEOUT)
         c.spin_until(lambda: plans, '/plan', TIMEOUT)
@@ -211,6 +219,52 @@ def test_beam_decoding_publishes_its_plan_on_plan():
     assert [(round(p.pose.position.x), round(-p.pose.position.y)) for p in plan.poses] == \
         [(p['x'], p['y']) for p in out['poses']]
     assert all(abs(yaw(p)) < 1e-9 for p in plan.poses)   # facing east all along
+
+
+def test_an_impossible_transition_is_answered_false_and_the_planner_keeps_serving():
+    """activate while unconfigured: rclpy 7.1.6 raised RCLError in its change_state callback
+    ("Transition is not registered"), which ended the planner and left the client without an answer."""
+    with sim_process(), planner_process(walker(), 'autostart:=false') as planner, \
+            planner_client('law_nav_lifecycle') as c:
+        c.wait_ready(TIMEOUT)
+        life = Lifecycle(c)
+        for impossible in (Transition.TRANSITION_ACTIVATE, Transition.TRANSITION_DEACTIVATE,
+                           Transition.TRANSITION_CLEANUP, Transition.TRANSITION_ACTIVE_SHUTDOWN, 200):
+            assert life.transition(impossible) is False and life.state() == 'unconfigured'
+        assert life.transition(Transition.TRANSITION_CONFIGURE)
+        assert life.transition(Transition.TRANSITION_CONFIGURE) is False and life.state() == 'inactive'
+        assert life.transition(Transition.TRANSITION_ACTIVATE) and life.state() == 'active'
+        c.wait_planner(TIMEOUT)
+        assert c.instruct('go forward', TIMEOUT)['status'] == 'stopped'
+        assert planner.proc.poll() is None
+        log = planner.output()
+    assert 'change_state refused: transition 3 (activate) is not possible in state unconfigured ' \
+        '(possible: configure, shutdown)' in log
+    assert 'transition 200 is not possible' in log and 'Traceback' not in log
+
+
+def test_automatic_ids_stay_unique_across_cleanup_and_configure():
+    with sim_process(), planner_process(walker()), client() as c:
+        life = Lifecycle(c)
+        c.instruction_pub.publish(String(data='go forward'))   # no id: the planner names it
+        c.spin_until(lambda: 'auto-1' in c.outcomes, 'outcome auto-1', TIMEOUT)
+        for transition in (Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_CLEANUP,
+                           Transition.TRANSITION_CONFIGURE):
+            assert life.transition(transition)
+        c.spin_until(lambda: served(c), 'the configured planner', TIMEOUT)
+        c.instruction_pub.publish(String(data='go forward'))   # inactive: rejected, named all the same
+        c.spin_until(lambda: 'auto-2' in c.outcomes, 'outcome auto-2', TIMEOUT)
+        assert c.outcomes['auto-2']['status'] == 'rejected'
+        assert c.outcomes['auto-1']['status'] == 'stopped'   # not overwritten by a second auto-1
+
+
+def test_the_shutdown_transition_ends_the_process():
+    with sim_process(), planner_process(walker()) as planner, client() as c:
+        life = Lifecycle(c)
+        assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)   # answered before it exits
+        assert planner.proc.wait(TIMEOUT) == 0
+        log = planner.output()
+    assert 'finalized (shutdown transition): exiting' in log and 'Traceback' not in log
 
 
 def cells(plan):
@@ -233,7 +287,7 @@ def test_a_replan_replaces_the_plan(tmp_path):
     walled.write_text(DEMO_WORLD.read_text().replace(
         '<edge node1="1,0" node2="2,0" wall="fish" floor="blue"></edge>', ''))
     plans = []
-    with running(walker(), 'decode:=beam', 'beam_width:=2', 'world:=demo', 'max_steps:=4',
+    with running(walker(), 'decode:=beam', 'reorient:=off', 'beam_width:=2', 'world:=demo', 'max_steps:=4',
                  sim=[f'world:={walled}']) as (_, _, c):
         plan = c.create_subscription(Path, 'plan', plans.append, profile(EVERY_OBSERVATION))
         c.spin_until(lambda: plan.get_publisher_count() > 0, "the planner's /plan", TIMEOUT)
