@@ -31,7 +31,7 @@ class Lifecycle:
     """The planner's lifecycle services and its /diagnostics, from a PlannerClient."""
 
     def __init__(self, c):
-        self.c, self.diagnostics = c, []
+        self.c, self.diagnostics, self.messages = c, [], []   # planner statuses, their arrays
         self.change = c.create_client(ChangeState, '/planner/change_state')
         self.get = c.create_client(GetState, '/planner/get_state')
         c.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, profile(DIAGNOSTICS_QOS))
@@ -39,7 +39,9 @@ class Lifecycle:
                      'lifecycle services', TIMEOUT)
 
     def _on_diagnostics(self, msg):
-        self.diagnostics += [s for s in msg.status if s.name == 'planner']
+        if mine := [s for s in msg.status if s.name == 'planner']:
+            self.diagnostics += mine
+            self.messages.append(msg)
 
     def state(self):
         return self.c.call(self.get.call_async(GetState.Request()), 'get_state', TIMEOUT).current_state.label
@@ -169,6 +171,9 @@ def test_diagnostics_warn_while_no_sim_is_connected():
         level, values = life.until(state='active', sim_connected='False')
         assert (level, values['running'], values['queue_length']) == (DiagnosticStatus.WARN, '', '0')
         assert life.diagnostics[-1].message == 'active, no sim on /action, 0 instructions waiting'
+        life.status()
+        stamps = [m.header.stamp.sec + m.header.stamp.nanosec / 1e9 for m in life.messages[-2:]]
+        assert 0.5 < stamps[1] - stamps[0] < 1.5   # once a second
         with sim_process():
             level, _ = life.until(state='active', sim_connected='True')
             assert level == DiagnosticStatus.OK
@@ -182,15 +187,12 @@ def test_shutdown_stops_the_worker_and_a_running_instruction_gets_no_outcome():
         with paused(sim):
             first_action_of(c, 'go forward', 'inflight', min_seq=seq)
             assert life.transition(Transition.TRANSITION_ACTIVE_SHUTDOWN)   # returns once it stopped
-            assert life.state() == 'finalized'
-        c.spin_until(lambda: not served(c), 'the planner endpoints removed', TIMEOUT)
-        assert life.status()[1]['state'] == 'finalized'
-        assert planner.interrupt() == 0
+            assert planner.proc.wait(TIMEOUT) == 0   # then the process ends: its log is whole
         log = planner.output()
     assert 'inflight' not in c.outcomes
     assert not [line for line in log.splitlines() if 'instruction inflight: ' in line
                 and line.split('instruction inflight: ')[1].startswith(tuple(STATUSES))]
-    assert 'Traceback' not in log
+    assert 'finalized (shutdown transition): exiting' in log and 'Traceback' not in log
 
 
 def test_autostart_serves_at_once_and_reports_active():
