@@ -5,6 +5,7 @@ examples as padded word ids, pose rows and gold actions, cut into length-buckete
 each member's own dropout masks.
 """
 import torch
+import torch.nn.functional as F
 
 from law_nav import corpus
 from law_nav.corpus import MAPS
@@ -91,6 +92,16 @@ class Data:
             words.append(torch.rand(batch, self.tokens.shape[1], config.emb, generator=g)[:, :N])
             steps.append(torch.rand(self.targets.shape[1], 2, batch, config.hidden, generator=g)[:T])
         return Noise(*((torch.stack(u) < keep).float() / keep for u in (words, steps)))
+
+
+def joined(parts, value=0):
+    """Tensors of some members (M_k, ...) as one (sum M_k, ...), padded with ``value`` to the longest.
+
+    Every dimension but the first is padded: the batches of several folds' members, side by side.
+    """
+    size = [max(t.shape[d] for t in parts) for d in range(parts[0].dim())]
+    pads = [[p for d in reversed(range(1, t.dim())) for p in (0, size[d] - t.shape[d])] for t in parts]
+    return torch.cat([F.pad(t, pad, value=value) for t, pad in zip(parts, pads)])
 
 
 def member_seed(seed, m):

@@ -9,10 +9,8 @@ W ~ q * absmax_col(W) / 127 (half the size of fp16: 70 members fit in 40 MB); sm
 files from before it was stored are English.
 """
 import json
-import shutil
 import sys
 from functools import lru_cache
-from pathlib import Path
 
 from law_nav.features import NUM_FEATURES
 from law_nav.model import LAW, Config
@@ -107,60 +105,6 @@ def check_folders(folders):
     for folder in folders:
         check_models(folder)
     return folder_lang(folders[0])
-
-
-SLICE_OPTIONS = ('member_range', 'members', 'threads')   # options slices of one ensemble may differ in
-
-
-def merge(out, slices):
-    """Join ensemble slices (folders written by ``law-nav train --member-range``) into folder ``out``.
-
-    Every member file is copied as it is; the slices must share the config, vocabulary and training
-    options (bar ``SLICE_OPTIONS``) and no member number may repeat. ``train.jsonl`` gets one line per
-    epoch with every member's validation accuracy in member order. Return the member numbers.
-    """
-    files, starts = {}, {}
-    first = None
-    for folder in map(Path, slices):
-        found = sorted(folder.glob('member-*.pt'))
-        if not found:
-            raise ModelError(f'no member-*.pt model files in {folder}')
-        for f in found:
-            config, words, _, meta = load_member(f)
-            options = {k: v for k, v in meta.get('options', {}).items() if k not in SLICE_OPTIONS}
-            key = (config, words, lang_of(meta), options)
-            first = first or (key, f)
-            if key != first[0]:
-                raise ModelError(f'{f} was not trained like {first[1]} '
-                                 '(config, vocabulary or options differ)')
-            m = meta.get('member', int(f.stem.split('-')[1]))
-            if m in files:
-                raise ModelError(f'member {m} is in both {files[m].parent} and {folder}')
-            files[m] = f
-            starts[folder] = min(m, starts.get(folder, m))
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob('member-*.pt'):
-        old.unlink()
-    for m, f in sorted(files.items()):
-        shutil.copyfile(f, out / f'member-{m:02d}.pt')
-    merge_logs(out / 'train.jsonl', [s / 'train.jsonl' for s in sorted(starts, key=starts.get)])
-    return sorted(files)
-
-
-def merge_logs(path, logs):
-    """One ``train.jsonl`` from the slices' logs: per epoch, the members' accuracies side by side."""
-    runs = [[json.loads(line) for line in open(log)] for log in logs if log.exists()]
-    if not runs:
-        return
-    with open(path, 'w') as out:
-        for records in zip(*runs):
-            acc = [a for r in records for a in r['valid_accuracy_members']]
-            loss = sum(r['loss'] * len(r['valid_accuracy_members']) for r in records) / len(acc)
-            out.write(json.dumps({'epoch': records[0]['epoch'], 'loss': loss,
-                                  'valid_accuracy': sum(acc) / len(acc), 'valid_accuracy_members': acc,
-                                  'seconds': max(r['seconds'] for r in records), 'slices': len(records)})
-                      + '\n')
 
 
 if __name__ == '__main__':

@@ -2,7 +2,9 @@
 
 Folds and their protocols (vdev, vtest, default) are ``law_nav.folds``.
 Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
-validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged
+validation accuracy (the task metric, not log-likelihood). ``--held-out all`` (and ``--seeds``)
+trains the members of several folds (and seeds) as one batched model, each on its own fold's data
+and writes each fold's folder as a training of that fold alone would. One JSON line per epoch is logged
 (train.jsonl); fold.json records the options and each member's chosen epoch.
 ``--mirror`` (on by default) adds the mirror image of every training sentence: its map reflected
 left-right and the words and actions ``left`` and ``right`` swapped (``corpus.mirror``).
@@ -11,20 +13,27 @@ The option defaults are the configuration of the shipped vDev models (docs/EXPER
 import argparse
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import torch
 import torch.nn.functional as F
 
-from law_nav import corpus, greedy
+from law_nav import augment, corpus, greedy
 from law_nav import progress as progress_bar
-from law_nav.batch import Data, Table, member_seed
-from law_nav.checkpoint import load_member
+from law_nav.batch import Data, Table, joined, member_seed
+from law_nav.checkpoint import load_member, save_member
 from law_nav.corpus import MAPS
 from law_nav.folds import (
+    FOLD_FILE,
     PROTOCOLS,
+    fold_data,
+    paragraph_pairs,
+    with_mirror_images,
+    with_start_headings,
+    without_copies_of,
 )
-from law_nav.model import LAW, Config
+from law_nav.model import LAW, Config, Noise
 from law_nav.options import HelpFormatter
 from law_nav.policy import Vocabulary
 
@@ -59,91 +68,201 @@ def initial_member(config, seed):
     return LAW(config, 1).member_state(0)
 
 
+@dataclass
+class Fold:
+    """One fold's part of a training: its examples, seed, members ``first`` ... and where to log.
+
+    ``start`` = (config, words, member states) of trained members to go on from (``--init-from``).
+    """
+
+    train: list
+    valid: list
+    seed: int = 0
+    members: int = 10
+    first: int = 0
+    start: tuple = None
+    log: object = None
+    name: str = ''
+
+
+class Run:
+    """A fold while it trains: its vocabulary, data, members' generators, best epochs, log lines."""
+
+    def __init__(self, fold, config, table):
+        """Build the fold's vocabulary and data; draw (or take) its members' initial weights."""
+        ids = range(fold.first, fold.first + fold.members)
+        self.fold, self.table, self.epoch = fold, table, 0
+        self.gens = [torch.Generator().manual_seed(member_seed(fold.seed, m)) for m in ids]
+        self.vocab = Vocabulary.build((e.tokens for e in fold.train), buckets=config.get('buckets', 0))
+        self.config = Config(**{**config, 'vocab_size': len(self.vocab)})
+        start = fold.start
+        if start is not None and (start[0] != self.config or start[1] != self.vocab.words[2:]):
+            raise ValueError('--init-from: the members were trained with another config or vocabulary '
+                             'than this fold and these options give')
+        self.data, self.valid = Data(fold.train, self.vocab, table), Data(fold.valid, self.vocab, table)
+        self.states = start[2] if start else [initial_member(self.config, member_seed(fold.seed, m))
+                                              for m in ids]
+        self.best, self.best_states = [-1.0] * fold.members, list(self.states)
+        self.meta = [{} for _ in ids]
+
+    def validate(self, model, epoch):
+        """Greedy validation of the fold's members (``model``); keep each member's best epoch so far."""
+        acc = accuracy_per_member(model, self.table, self.valid, self.fold.members).tolist()
+        for m, a in enumerate(acc):
+            if a > self.best[m]:
+                self.best[m], self.best_states[m] = a, model.member_state(m)
+                self.meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': self.fold.first + m}
+        return acc
+
+    def next_epoch(self, batch):
+        """Start the next epoch: every member's own order of the batches (``Data.bucketed``)."""
+        self.epoch += 1
+        self.batches, self.losses, self.t0 = self.data.bucketed(self.gens, batch), [], time.time()
+
+    def batch(self, config, batch, unk_rate):
+        """The fold's next (M_k, B) batch and dropout masks, drawn as a lone training draws them."""
+        tokens, lengths, rows, targets = self.data.batch(self.batches[len(self.losses)], unk_rate, self.gens)
+        noise = self.data.noise(config, self.gens, batch, tokens.shape[2], rows.shape[-1]) \
+            if config.dropout else None
+        return tokens, lengths, rows, targets, noise
+
+    def done(self, epochs):
+        """Whether the fold has trained all its ``epochs``."""
+        return self.epoch == epochs and len(self.losses) == len(self.batches)
+
+    def end_epoch(self, model, progress):
+        """Validate, log the epoch's line, keep each member's best; whether more epochs are due."""
+        train_time = time.time() - self.t0
+        per_member = torch.stack(self.losses).mean(0)
+        acc = self.validate(model, self.epoch)
+        members = self.fold.members
+        record = {'epoch': self.epoch, 'loss': per_member.sum().item() / members,
+                  'valid_accuracy': sum(acc) / members, 'valid_accuracy_members': acc,
+                  'loss_members': per_member.tolist(), 'train_seconds': train_time,
+                  'seconds': time.time() - self.t0}
+        if progress:
+            progress_bar.write(f'{self.fold.name + " " if self.fold.name else ""}epoch {self.epoch} loss '
+                               f'{record["loss"]:.4f} valid {record["valid_accuracy"]:.4f} '
+                               f'({record["seconds"]:.1f}s)')
+        if self.fold.log is not None:
+            self.fold.log.write(json.dumps(record) + '\n')
+            self.fold.log.flush()
+
+    def result(self, started):
+        """(model of the members' best epochs, vocabulary, per-member meta) of the finished fold."""
+        width = len(self.vocab)
+        states = [{**s, 'embed': s['embed'][:, :width]} for s in self.best_states]
+        meta = self.meta if started is None else \
+            [{**m, 'start_valid_accuracy': s['valid_accuracy']} for m, s in zip(self.meta, started)]
+        return LAW.stack(self.config, states), self.vocab, meta
+
+
+def widened(state, width):
+    """A member state whose embedding has ``width`` rows: its own rows first, zeros after."""
+    embed = state['embed']
+    return {**state, 'embed': F.pad(embed, (0, 0, 0, width - embed.shape[1]))}
+
+
+def keep_members(model, opt, keep):
+    """``model`` and its Adam cut to members ``keep`` (each member's weights and moments as they are)."""
+    kept = LAW.stack(model.config, [model.member_state(m) for m in keep]).train()
+    new = torch.optim.Adam(kept.parameters(), **opt.defaults)
+    for p, q in zip(model.parameters(), kept.parameters()):
+        old = opt.state[p]
+        new.state[q] = {k: v.clone() if k == 'step' else v[keep].clone() for k, v in old.items()}
+    return kept, new
+
+
+def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, unk_rate=0.1,
+                progress=True, loss_per='step'):
+    """Train the members of several folds as one batched model; one (model, vocabulary, meta) per fold.
+
+    Every member trains on its own fold's data with its own seed (``member_seed``), shuffles, word
+    dropout and dropout masks, drawn as a training of its fold alone draws them, and its Adam
+    moments and best epoch (greedy validation accuracy on its own fold) are its own: a member
+    trained with others gets the weights it gets alone, up to float rounding. The members' word
+    embeddings are one table as wide as the largest vocabulary, member m's own ids in its first
+    rows. A fold whose epochs are done leaves the batch. A fold with a ``start`` (``--init-from``)
+    has epoch 0 (the start itself) as a candidate too, and its meta keeps ``start_valid_accuracy``.
+    """
+    table = Table()
+    runs = [Run(f, config, table) for f in folds]
+    width = max(len(r.vocab) for r in runs)
+    group = Config(**{**config, 'vocab_size': width})
+    model = LAW.stack(group, [widened(s, width) for r in runs for s in r.states]).train()
+    torch.manual_seed(folds[0].seed)
+    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+    started = {}
+    for r, s in zip(runs, starts_of(runs)):
+        if r.fold.start is not None:                           # epoch 0: the members as given
+            r.validate(members_of_group(model, s, r.fold.members), 0)
+            started[id(r)] = [dict(m) for m in r.meta]
+            if progress:
+                progress_bar.write(f'epoch 0 valid {sum(r.best) / r.fold.members:.4f}')
+        r.next_epoch(batch)
+    live = [r for r in runs if epochs > 0]
+    total = epochs * max(len(r.batches) for r in runs)
+    shown = progress_bar.bar(desc='training', total=total, unit='batch') if progress else None
+    while live:
+        parts = list(zip(*(r.batch(group, batch, unk_rate) for r in live)))
+        tokens, lengths, rows = joined(parts[0]), torch.cat(parts[1]), joined(parts[2])
+        targets = joined(parts[3], -1)
+        noise = Noise(joined([n.words for n in parts[4]]), joined([n.steps for n in parts[4]])) \
+            if group.dropout else None
+        losses = loss_per_member(model, table, tokens, lengths, rows, targets, loss_per, noise)
+        opt.zero_grad()
+        losses.sum().backward()
+        opt.step()
+        for r, loss in zip(live, losses.detach().split([r.fold.members for r in live])):
+            r.losses.append(loss)
+        if shown is not None:
+            shown.update()
+        keep = []
+        for r, at in zip(live, starts_of(live)):
+            if len(r.losses) == len(r.batches):               # the fold's epoch is over
+                r.end_epoch(members_of_group(model, at, r.fold.members), progress)
+                if r.epoch < epochs:
+                    r.next_epoch(batch)
+            if not r.done(epochs):
+                keep += range(at, at + r.fold.members)
+        if len(keep) < model.members:                         # folds that are done leave the batch
+            live = [r for r in live if not r.done(epochs)]
+            if live:
+                model, opt = keep_members(model, opt, keep)
+    if shown is not None:
+        shown.close()
+    return [r.result(started.get(id(r))) for r in runs]
+
+
+def starts_of(runs):
+    """The first member of each run in the batch."""
+    out, at = [], 0
+    for r in runs:
+        out.append(at)
+        at += r.fold.members
+    return out
+
+
+def members_of_group(model, first, members):
+    """Members ``first`` ... ``first + members - 1`` of ``model`` as a model of their own."""
+    if first == 0 and members == model.members:
+        return model
+    return LAW.stack(model.config, [model.member_state(m) for m in range(first, first + members)])
+
+
 def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
           unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0, start=None):
-    """Train; return (model holding each member's best epoch, vocabulary, per-member meta).
-
-    The members are numbers ``first`` ... ``first + members - 1`` of the ensemble. Each draws its
-    random numbers from its own seed (``member_seed``) and its updates do not depend on the others,
-    so an ensemble trained in slices (``--member-range``) matches one run, up to float rounding.
-    ``start`` = (config, words, member states) of trained members to go on from (``--init-from``):
-    they must have this fold's vocabulary; epoch 0 (the start itself) is then a candidate too, and
-    each member's meta keeps its ``start_valid_accuracy``.
-    """
-    ids = range(first, first + members)
-    gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in ids]
-    vocab = Vocabulary.build((e.tokens for e in train_set), buckets=config.get('buckets', 0))
-    config = Config(**{**config, 'vocab_size': len(vocab)})
-    if start is not None and (start[0] != config or start[1] != vocab.words[2:]):
-        raise ValueError('--init-from: the members were trained with another config or vocabulary '
-                         'than this fold and these options give')
-    table = Table()
-    data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
-    states = start[2] if start else [initial_member(config, member_seed(seed, m)) for m in ids]
-    model = LAW.stack(config, states).train()
-    torch.manual_seed(seed)
-    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
-    best = [-1.0] * members
-    best_state = {k: v.clone() for k, v in model.state_dict().items()}
-    meta = [{} for _ in range(members)]
-    if start:                                               # epoch 0: the members as given
-        best = accuracy_per_member(model, table, valid, members).tolist()
-        meta = [{'epoch': 0, 'valid_accuracy': a, 'member': first + m} for m, a in enumerate(best)]
-        if progress:
-            progress_bar.write(f'epoch 0 valid {sum(best) / members:.4f}')
-    started = [dict(m) for m in meta]
-    for epoch in range(1, epochs + 1):
-        t0, total, per_member = time.time(), 0.0, torch.zeros(members)
-        batches = data.bucketed(gens, batch)
-        steps = len(batches)
-        shown = progress_bar.bar(batches, f'epoch {epoch}', unit='batch') if progress else batches
-        for s, index in enumerate(shown):
-            tokens, lengths, rows, targets = data.batch(index, unk_rate, gens)
-            noise = data.noise(config, gens, batch, tokens.shape[2], rows.shape[-1]) \
-                if config.dropout else None
-            losses = loss_per_member(model, table, tokens, lengths, rows, targets, loss_per, noise)
-            loss = losses.sum()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += loss.item() / members
-            per_member += losses.detach()
-            if progress and s % 50 == 0:
-                shown.set_postfix(loss=f'{total / (s + 1):.4f}', refresh=False)
-        train_time = time.time() - t0
-        acc = accuracy_per_member(model, table, valid, members).tolist()
-        for m, a in enumerate(acc):
-            if a > best[m]:
-                best[m] = a
-                state = model.state_dict()
-                for k in best_state:
-                    best_state[k][m] = state[k][m]
-                meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': first + m}
-        record = {'epoch': epoch, 'loss': total / steps, 'valid_accuracy': sum(acc) / members,
-                  'valid_accuracy_members': acc, 'loss_members': (per_member / steps).tolist(),
-                  'train_seconds': train_time,
-                  'seconds': time.time() - t0}
-        if progress:
-            progress_bar.write(f'epoch {epoch} loss {record["loss"]:.4f} valid '
-                               f'{record["valid_accuracy"]:.4f} ({record["seconds"]:.1f}s)')
-        if log is not None:
-            log.write(json.dumps(record) + '\n')
-            log.flush()
-    model.load_state_dict(best_state)
-    if start:
-        meta = [{**m, 'start_valid_accuracy': s['valid_accuracy']} for m, s in zip(meta, started)]
-    return model, vocab, meta
+    """Train one fold (``train_folds``); return (model of each member's best epoch, vocabulary, meta)."""
+    fold = Fold(train_set, valid_set, seed, members, first, start, log)
+    return train_folds([fold], config, epochs, batch, lr, weight_decay, unk_rate, progress, loss_per)[0]
 
 
-def member_range(text):
-    """Parse ``A:B`` (0 <= A < B) for --member-range."""
+def seeds(text):
+    """Parse --seed: one whole number, or several comma-separated ('0,1,2')."""
     try:
-        first, last = (int(v) for v in text.split(':'))
+        return tuple(int(v) for v in text.split(','))
     except ValueError:
-        raise argparse.ArgumentTypeError(f'expected A:B with whole numbers, not {text!r}') from None
-    if not 0 <= first < last:
-        raise argparse.ArgumentTypeError(f'expected 0 <= A < B, not {text!r}')
-    return first, last
+        raise argparse.ArgumentTypeError(f'expected comma-separated whole numbers, not {text!r}') from None
 
 
 def members_of(folder, first, last):
@@ -154,21 +273,98 @@ def members_of(folder, first, last):
     return loaded[0][0], loaded[0][1], [state for _, _, state, _ in loaded]
 
 
+def fold_examples(args, held_out, seed):
+    """(train set, validation set, what fold.json says of them) of one fold of ``law-nav train``."""
+    train_set, valid_set = fold_data(args.protocol, held_out, seed, lang=args.lang)
+    if args.limit:
+        train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
+    valid_set = without_copies_of(valid_set, train_set)
+    built, skipped = paragraph_pairs(train_set, args.lang) if args.paragraph_pairs else ([], 0)
+    pairs = {'paragraph_pairs': len(built),
+             'paragraph_pairs_skipped': skipped} if args.paragraph_pairs else {}
+    if args.start_headings == 'all':
+        train_set, valid_set = with_start_headings(train_set), with_start_headings(valid_set)
+    train_set = train_set + built           # from the corpus start heading only
+    if args.mirror:
+        train_set = with_mirror_images(train_set)
+    synthetic = augment.read_synthetic(args.synthetic, augment.training_maps(
+        args.protocol, held_out, seed)) if args.synthetic else []
+    train_set += synthetic
+    return train_set, valid_set, {'protocol': args.protocol, 'held_out': held_out, 'lang': args.lang,
+                                  'train': len(train_set), 'synthetic': len(synthetic),
+                                  'validation': len(valid_set), **pairs}
+
+
+def fold_folders(args):
+    """{(held-out map, seed): folder} of a ``law-nav train`` run.
+
+    --out itself for one fold and seed, else --out/<map> for --held-out all and --out/seed-<S>/...
+    for several seeds.
+    """
+    maps = MAPS if args.held_out == 'all' else (args.held_out,)
+    out = Path(args.out)
+    return {(name, seed): out / (f'seed-{seed}' if args.seeds else '') /
+            (name if args.held_out == 'all' else '') for seed in args.seeds or (args.seed,) for name in maps}
+
+
+def run(args):
+    """``law-nav train``: every fold and seed of ``args`` as one batched model; {folder: its record}.
+
+    Each fold's folder is written as a training of that fold alone writes it (``member-NN.pt``,
+    ``train.jsonl``, ``fold.json``; its options are those of the lone command).
+    """
+    config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
+              'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
+              'head': args.head, 'words': args.words,
+              'buckets': args.buckets if args.words == 'chargram' else 0}
+    folders = fold_folders(args)
+    init = {key: Path(args.init_from) / folder.relative_to(args.out) for key, folder in folders.items()} \
+        if args.init_from else {}
+    jobs = []
+    for (name, seed), folder in folders.items():
+        train_set, valid_set, record = fold_examples(args, name, seed)
+        start = members_of(init[name, seed], 0, args.members) if args.init_from else None
+        options = {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}
+        jobs.append((folder, Fold(train_set, valid_set, seed, args.members, 0, start,
+                                  name='' if len(folders) == 1 else f'{folder.relative_to(args.out)}'),
+                     {**record, 'options': {**options, 'held_out': name, 'seed': seed, 'seeds': None}}))
+    for folder, _, _ in jobs:
+        folder.mkdir(parents=True, exist_ok=True)
+        for old in folder.glob('member-*.pt'):
+            old.unlink()
+    t0 = time.time()
+    logs = [open(folder / 'train.jsonl', 'w') for folder, _, _ in jobs]
+    try:
+        for (_, fold, _), log in zip(jobs, logs):
+            fold.log = log
+        trained = train_folds([fold for _, fold, _ in jobs], config, args.epochs, args.batch, args.lr,
+                              args.weight_decay, args.unk_rate, not args.quiet, args.loss_per)
+    finally:
+        for log in logs:
+            log.close()
+    written = {}
+    for (folder, _, record), (model, vocab, meta) in zip(jobs, trained):
+        record = {**record, 'train_seconds': time.time() - t0}
+        for m in range(model.members):
+            save_member(folder / f'member-{m:02d}.pt', model, m, vocab, {**record, **meta[m]})
+        (folder / FOLD_FILE).write_text(json.dumps({**record, 'members': meta}, indent=1) + '\n')
+        written[folder] = {**record, 'members': meta}
+    return written
+
+
 def options(prog='law-nav train'):
     """The command line parser of ``law-nav train`` (``law-nav report`` writes commands with it)."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=HelpFormatter)
     parser.add_argument('--protocol', choices=PROTOCOLS, default='vdev', help='which folds (see above)')
-    parser.add_argument('--held-out', choices=MAPS,
-                        help='test map (vdev, vtest; default: none, required there)')
+    parser.add_argument('--held-out', choices=MAPS + ('all',),
+                        help='test map (vdev, vtest; default: none, required there); all: the three '
+                             'folds as one batched model, each written to OUT/<map>')
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES), default='en',
                         help='instruction language: en (SingleSentence.xml) or zh (the Mandarin '
                              'translation, one token per character); stored in every member file')
     parser.add_argument('--out', required=True, help='folder for member-NN.pt and train.jsonl')
     parser.add_argument('--members', type=int, default=10, help='ensemble size')
-    parser.add_argument('--member-range', type=member_range, metavar='A:B',
-                        help='train only members A ... B-1 of the ensemble (default: 0:MEMBERS); '
-                             'slices trained apart and joined by law-nav merge equal one run')
     parser.add_argument('--epochs', type=int, default=20, help='training epochs')
     parser.add_argument('--batch', type=int, default=2, help='examples per member per step')
     parser.add_argument('--lr', type=float, default=1e-3, help='Adam learning rate')
@@ -212,6 +408,9 @@ def options(prog='law-nav train'):
                              'vocabulary and model options) instead of fresh weights; epoch 0 is '
                              'the start (default: fresh weights)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the split, shuffles and init')
+    parser.add_argument('--seeds', type=seeds, metavar='S,S...',
+                        help='several seeds instead of --seed, trained as one batched model, each '
+                             'seed\'s folds in OUT/seed-<S> (default: --seed alone)')
     parser.add_argument('--limit', type=int,
                         help='use only the first N train/validation examples (default: all)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
