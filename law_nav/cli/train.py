@@ -3,7 +3,7 @@ import json
 
 import torch
 
-from law_nav import train
+from law_nav import train, train_command
 from law_nav.options import parse_fold_args
 from law_nav.weights import MAX_SIZE
 
@@ -20,7 +20,7 @@ def main(argv=None, prog='law-nav train'):
         parser.error('--synthetic belongs to one fold: not with --held-out all or --seeds')
     torch.set_num_threads(args.threads)
     shown = ('protocol', 'held_out', 'lang', 'train', 'validation', 'train_seconds')
-    for record in train.run(args).values():
+    for record in train_command.run(args).values():
         print(json.dumps({k: record[k] for k in shown}
                          | {'valid_accuracy': [m['valid_accuracy'] for m in record['members']]}))
     return 0
