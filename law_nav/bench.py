@@ -1,7 +1,9 @@
 """``law-nav bench``: training time per fold and decoding throughput, measured in one run.
 
-train     one epoch per fold of one model (M = 1) and of the batched ensemble (M = members),
-          extrapolated to the shipped number of epochs; the ratio is 10 separate models / 1 batch.
+train     training throughput in member-sentences per second and reference steps per
+          member-sentence: today's step (fold l alone) against this one, one fold alone and the three
+          vDev folds as one batched model, on one thread and on two; from them an estimate of the
+          shipped recipe's core-time (three folds x 10 members x 20 epochs), not a measured training.
 decode    sentences per second, greedy and beam (batched: ``greedy.decode``, ``beam_search.decode``),
           for member-00 alone and for the ensemble; the planner's step-by-step greedy decoder on the
           same sentences; and that decoder with the members in a Python loop instead of one batch.
@@ -11,7 +13,6 @@ scaling   decode time against sentences (100, 1,000, 3,237) and ensemble size (1
           planner step against ensemble size, each also as a multiple of the reference step
           measured just before and after it (with the load average).
 """
-import argparse
 import json
 import statistics
 import time
@@ -19,10 +20,12 @@ from pathlib import Path
 
 import torch
 
-from law_nav import corpus, evaluate, folds, greedy, progress, timing, train
+from law_nav import corpus, evaluate, folds, greedy, timing, train
 from law_nav.checkpoint import load_member, load_policy
 from law_nav.model import LAW
 from law_nav.policy import Policy
+from law_nav.train import Fold, Group
+from law_nav.train_command import fold_examples, model_config
 from law_nav_sim.observation import observe
 
 
@@ -50,22 +53,110 @@ class LoopPolicy(Policy):
         return torch.stack([probs for probs, _ in out]).mean(0), [st for _, st in out]
 
 
-def bench_train(epochs, members, batch, mirror=True, folds=corpus.MAPS):
-    """Seconds for one training epoch per fold, for 1 model and for the batched ensemble."""
+def recipe_group(maps, members, seed=0, **switches):
+    """The vDev folds ``maps`` of the shipped recipe (``law-nav train``'s defaults) as one ``Group``.
+
+    Every run is at the start of its first epoch; ``switches`` go to ``Group`` (fused, stepwise).
+    """
+    args = train.options().parse_args(['--out', '-', '--seed', str(seed)])
+    runs = [Fold(*fold_examples(args, name, seed)[:2], seed, members, name=name) for name in maps]
+    group = Group(runs, model_config(args), args.lr, args.weight_decay, **switches)
+    for r in group.runs:
+        r.next_epoch(args.batch)
+    return group, args
+
+
+def steps_of(group, args, steps):
+    """Run ``steps`` training steps of ``group``."""
+    for _ in range(steps):
+        group.step(args.batch, args.unk_rate, args.loss_per)
+
+
+def training_rate(maps, members, steps, threads=1, warm=3, **switches):
+    """Training steps of the folds ``maps`` as one batched model, on ``threads`` torch threads.
+
+    Member-sentences per second (members x batch x steps / seconds) and reference steps per
+    member-sentence, the reference (one thread) measured just before and after the timed steps.
+    """
+    group, args = recipe_group(maps, members, **switches)
+    steps_of(group, args, warm)
+
+    def timed():
+        torch.set_num_threads(threads)
+        try:
+            steps_of(group, args, steps)
+        finally:
+            torch.set_num_threads(1)
+    _, seconds, ref = timing.against_reference(timed)
+    sentences = steps * group.model.members * args.batch
+    return {'folds': list(maps), 'members': group.model.members, 'threads': threads, 'steps': steps,
+            'seconds': seconds, 'member_sentences_per_second': sentences / seconds,
+            'reference_steps_per_member_sentence': seconds / sentences / (ref['reference_step_ms'] / 1e3),
+            'steps_per_epoch': [len(r.batches) for r in group.runs], **ref}
+
+
+def validation_cost(maps, members):
+    """Reference steps of one epoch's greedy validation of each fold's ``members`` (one thread)."""
+    group, _ = recipe_group(maps, members)
     out = {}
-    for name in progress.bar(folds, 'training epochs', unit='fold'):   # outside the timed steps
-        tr, va = folds.fold_data('vdev', name, seed=0)
-        tr = folds.with_mirror_images(tr) if mirror else tr
-        row = {}
-        for m in (1, members):
-            t0 = time.time()
-            train.train(tr, va, {}, members=m, epochs=1, batch=batch, progress=False)
-            row[f'epoch_seconds_M{m}'] = time.time() - t0
-        row['fold_minutes_one_model'] = row['epoch_seconds_M1'] * epochs / 60
-        row['fold_minutes_ensemble'] = row[f'epoch_seconds_M{members}'] * epochs / 60
-        row['ensemble_speedup'] = members * row['epoch_seconds_M1'] / row[f'epoch_seconds_M{members}']
-        out[name] = row
+    for r in group.runs:
+        _, seconds, ref = timing.against_reference(r.validate, group.members_of(r), 1)
+        out[r.fold.name] = seconds / (ref['reference_step_ms'] / 1e3)
     return out
+
+
+def recipe_estimate(rates, validation, members, epochs, batch=2):
+    """Core-time of the shipped recipe (three vDev folds, ``epochs``), in reference steps, from rates.
+
+    Today: each fold alone with the step of before (``today``). Now: the three folds as one batched
+    model (``three_folds``) while all three train, then the rate of one fold alone (``one_fold``)
+    for the longer folds' last steps (a lower rate than two folds', so the estimate errs high);
+    with two threads the core-time is twice the wall time. Validation the same in both.
+    """
+    steps = sorted(rates['today']['steps_per_epoch'] + rates['today_other_folds'])
+    work = [epochs * s * members * batch for s in steps]                  # member-sentences per fold
+    valid = epochs * sum(validation.values())
+
+    def cost(key):
+        return rates[key]['reference_steps_per_member_sentence']
+    today = sum(work) * cost('today') + valid
+    out = {'today_reference_steps': today}
+    for t in (1, 2):
+        shared = 3 * work[0]                          # all three folds train until the shortest is done
+        rest = sum(work) - shared
+        now = t * (shared * cost(f'three_folds_threads_{t}') + rest * cost(f'one_fold_threads_{t}')) + valid
+        out[f'now_threads_{t}_reference_steps'] = now
+        out[f'now_threads_{t}_over_today'] = now / today
+    return out
+
+
+def bench_train(steps=20, members=10, epochs=20):
+    """Training throughput, today's step against this one, one fold and the three-fold grid, 1 and 2 threads.
+
+    ``today``: fold ``l`` alone with teacher forcing through the decoder's step (``LAW.stepped``)
+    and the per-tensor Adam loop, as training ran before; then the training forward with the fused
+    Adam, fold ``l`` alone and the three vDev folds as one batched model. Every rate on the same
+    first batches of each fold, with the reference step measured around it.
+    """
+    rates = {'today': training_rate(('l',), members, steps, stepwise=True, fused=False)}
+    for threads in (1, 2):
+        rates[f'one_fold_threads_{threads}'] = training_rate(('l',), members, steps, threads)
+        rates[f'three_folds_threads_{threads}'] = training_rate(corpus.MAPS, members, steps, threads)
+    rates['today_other_folds'] = [n for n, name in zip(rates['three_folds_threads_1']['steps_per_epoch'],
+                                                       corpus.MAPS) if name != 'l']
+    validation = validation_cost(corpus.MAPS, members)
+    return {'rates': {k: v for k, v in rates.items() if k != 'today_other_folds'},
+            'validation_reference_steps': validation,
+            'recipe_estimate': recipe_estimate(rates, validation, members, epochs)}
+
+
+def profile_training(maps=corpus.MAPS, members=10, steps=10, rows=30):
+    """The torch.profiler table (operators by self CPU time) of ``steps`` training steps of ``maps``."""
+    group, args = recipe_group(maps, members)
+    steps_of(group, args, 3)
+    with torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU]) as prof:
+        steps_of(group, args, steps)
+    return prof.key_averages().table(sort_by='self_cpu_time_total', row_limit=rows)
 
 
 def shipped_training(models):
@@ -184,16 +275,6 @@ def bench_scaling(models, sizes=(100, 1000, 3237), members=(1, 5, 10, 20), n=300
                                'median_over_reference_step': 1e3 * step / ref['reference_step_ms'], **ref}
         out['by_members'].append(row)
     return out
-
-
-def numbers(text):
-    """Parse comma-separated whole numbers: '1,5,10' -> (1, 5, 10)."""
-    try:
-        return tuple(int(v) for v in text.split(','))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected comma-separated whole numbers, not {text!r}') from None
-
-
 
 
 def store(path, result):

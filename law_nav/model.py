@@ -12,6 +12,7 @@ import torch
 import torch.nn as nn
 
 from law_nav.features import ITEM_ORDER, NUM_FEATURES, VIEW_FEATURES
+from law_nav.recurrent import Recurrent
 from law_nav_sim.world import ACTIONS
 
 
@@ -223,6 +224,10 @@ class LAW(Members):
             h = self._run(self.enc_fwd, x, mask, range(N))                    # forward h_j
             if self.config.encoder == 'bi':                                   # [fwd h_j; bwd h_j]
                 h = torch.cat([h, self._run(self.enc_bwd, x, mask, range(N - 1, -1, -1))], -1)
+        return self.memory(x, h, mask)
+
+    def memory(self, x, h, mask):
+        """The aligner's Memory of word vectors x_j and annotations h_j (M, B, N, ...)."""
         values = h if self.config.context == self.config.annotation else torch.cat([x, h], -1)
         keys = None
         if self.config.aligner != 'none':
@@ -263,10 +268,14 @@ class LAW(Members):
 
     def attention(self, memory, s_prev):
         """The weights alpha_tj of ``attend`` (eq. 8-9)."""
-        if memory.keys is None:                                               # no aligner
+        return self.weights(memory, s_prev, None if memory.keys is None else self.W(s_prev))
+
+    def weights(self, memory, s_prev, Ws):
+        """alpha_tj from W s_{t-1} (``Ws``; None without an aligner: uniform over the words)."""
+        if Ws is None:                                                        # no aligner
             beta = memory.values.new_zeros(s_prev.shape[:-1] + memory.mask.shape[-1:])
         else:                                                                 # eq. 9
-            beta = self.v(torch.tanh(self.W(s_prev)[..., None, :] + memory.keys))[..., 0]
+            beta = self.v(torch.tanh(Ws[..., None, :] + memory.keys))[..., 0]
         return torch.softmax(beta.masked_fill(~memory.mask, -1e9), -1)       # eq. 8
 
     def step(self, memory, state, features, noise=None):
@@ -308,24 +317,89 @@ class LAW(Members):
             z, alpha = self.attend(memory, state[0])
             s, c = self.dec(torch.cat([Ey, z], -1), state)                   # eq. 10a-c
             out = self.dropout(Ey + self.Ls(s) + self.Lz(z), None if noise is None else noise[:, 1])
+        return self.scores(out, features), (s, c), alpha
+
+    def scores(self, out, features):
+        """The action scores q_t of the deep output ``out`` (eq. 10d), with head 'view' the views' too."""
         q = self.L0(out)                                                     # eq. 10d
         if self.config.head == 'view':                                       # one scorer, 4 views:
             views = features[..., len(ITEM_ORDER):].unflatten(-1, (4, VIEW_FEATURES))
             r = (torch.tanh(self.G(views)) * self.K(out)[..., None, :]).sum(-1)   # r_d = K out . g(y_d)
             q = q + torch.einsum('m...d,mda->m...a', r, self.A)                # + sum_d r_d A_d
-        return q, (s, c), alpha
+        return q
 
     def forward(self, tokens, lengths, features, noise=None):
-        """Teacher-forced logits (M, B, T, 4) for world states (M, B, T, 78) along gold paths.
+        """Teacher-forced logits (M, B, T, 4) for world states (M, B, T, 78) along gold paths (training).
 
+        The equations of ``encode`` and ``step``, arranged for training: what does not feed the
+        recurrence runs once over all positions (E y_t, the input columns of the LSTMs' T, the
+        deep output and q_t), and a decoder step is one product of s_{t-1} with [T_s, W] and one
+        of alpha_t with [z_j; T_z z_j] (the sums of ``step`` added in another order). Each
+        recurrent weight's gradient is one product over all steps (``law_nav.recurrent``).
         ``noise``: the dropout masks of every member (``Noise``), else the module's own dropout.
         """
+        c, (M, B, T, _) = self.config, features.shape
+        H, C = c.hidden, c.context
+        x = self.dropout(self.word_vectors(tokens), None if noise is None else noise.words)   # x_j
+        N = x.shape[2]
+        mask = torch.arange(N) < lengths[..., None]
+        memory = self.memory(x, x if c.encoder == 'none' else self.sweep(x, lengths, mask), mask)
+        s, cell = self.initial_state(memory)
+        drop = (None, None) if noise is None else noise.steps.permute(2, 0, 3, 1, 4)   # (2, M, B, T, H)
+        Ey = self.dropout(self.E(features), drop[0])                        # E y_t for every t
+        Ty, Tz, Ts = self.dec.T.weight.split([H, C, H], 1)                  # T's rows: [E y; z; s]
+        gates_y = torch.baddbmm(self.dec.T.bias, Ey.reshape(M, -1, H), Ty).view(M, B, T, 4 * H)
+        values = memory.values
+        read = torch.cat([values, torch.bmm(values.reshape(M, -1, C), Tz).view(M, B, N, 4 * H)], -1)
+        recurrent = Recurrent(Ts if memory.keys is None else torch.cat([Ts, self.W.weight], -1))
+        states, contexts = [], []
+        for t in range(T):
+            sW = recurrent(s)                                               # [T_s s_{t-1}; W s_{t-1}]
+            alpha = self.weights(memory, s, None if memory.keys is None else sW[..., 4 * H:])   # eq. 8-9
+            z = torch.bmm(alpha.view(M * B, 1, N), read.view(M * B, N, -1)).view(M, B, -1)      # eq. 7
+            s, cell = self.dec.gates(gates_y[:, :, t] + sW[..., :4 * H] + z[..., C:], cell)     # eq. 10a-c
+            states.append(s)
+            contexts.append(z[..., :C])
+        s, z = torch.stack(states, 2), torch.stack(contexts, 2)
+        out = self.dropout(Ey + self.Ls(s) + self.Lz(z), drop[1])           # eq. 10d
+        return self.scores(out, features)
+
+    def stepped(self, tokens, lengths, features, noise=None):
+        """``forward`` through the decoder's own ``encode`` and ``step``, one world state at a time.
+
+        What training computed before ``forward`` was arranged for it: the reference that the
+        tests and ``law-nav bench`` compare ``forward`` with.
+        """
         memory = self.encode(tokens, lengths, None if noise is None else noise.words)
-        state = self.initial_state(memory)
-        logits = []
+        state, logits = self.initial_state(memory), []
         for t in range(features.shape[2]):
             q, state = self.step(memory, state, features[:, :, t],
                                  None if noise is None else noise.steps[:, t])
             logits.append(q)
         return torch.stack(logits, 2)
 
+    def sweep(self, x, lengths, mask):
+        """The encoder LSTMs over word vectors x (M, B, N, emb) at once (training): h_j (eq. 4-6).
+
+        The input columns of T run once over all words; the backward LSTM reads each sentence
+        reversed within its own length, so that both directions meet their padding last, and both
+        directions step as one product. Padded positions come out zero.
+        """
+        M, B, N, E = x.shape
+        cells = [self.enc_fwd] + ([self.enc_bwd] if self.config.encoder == 'bi' else [])
+        j = torch.arange(N)
+        back = torch.where(mask, lengths[..., None] - 1 - j, j)[..., None]  # each sentence reversed
+        inputs = [x, x.gather(2, back.expand(-1, -1, -1, E))][:len(cells)]
+        Tx, Th = zip(*(cell.T.weight.split([E, self.config.hidden], 1) for cell in cells))
+        pre = torch.cat([torch.baddbmm(cell.T.bias, v.reshape(M, -1, E), w)
+                         for cell, v, w in zip(cells, inputs, Tx)]).view(len(cells) * M, B, N, -1)
+        recurrent = Recurrent(torch.cat(Th))                                # (D M, H, 4H)
+        h = c = x.new_zeros(len(cells) * M, B, self.config.hidden)
+        out = []
+        for t in range(N):
+            h, c = LSTMCell.gates(pre[:, :, t] + recurrent(h), c)
+            out.append(h)
+        h = torch.stack(out, 2)
+        if len(cells) == 2:                                                 # [fwd h_j; bwd h_j]
+            h = torch.cat([h[:M], h[M:].gather(2, back.expand(-1, -1, -1, h.shape[-1]))], -1)
+        return h * mask[..., None]

@@ -4,6 +4,14 @@ import argparse
 NOT_SHOWN = (None, False, argparse.SUPPRESS)   # defaults that mean "off" or "see the help"
 
 
+def numbers(text):
+    """Parse comma-separated whole numbers: '1,5,10' -> (1, 5, 10)."""
+    try:
+        return tuple(int(v) for v in text.split(','))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected comma-separated whole numbers, not {text!r}') from None
+
+
 def models_and_task(parser):
     """Add --models (per-map model folders) and --task (single or multi): evaluate and record."""
     parser.add_argument('--models', required=True, help='folder of per-map model folders')

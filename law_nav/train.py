@@ -24,7 +24,7 @@ from law_nav.batch import Data, Table, joined, member_seed
 from law_nav.corpus import MAPS
 from law_nav.folds import PROTOCOLS
 from law_nav.model import LAW, Config, Noise
-from law_nav.options import HelpFormatter
+from law_nav.options import HelpFormatter, numbers
 from law_nav.policy import Vocabulary
 
 
@@ -153,14 +153,69 @@ def widened(state, width):
     return {**state, 'embed': F.pad(embed, (0, 0, 0, width - embed.shape[1]))}
 
 
-def keep_members(model, opt, keep):
-    """``model`` and its Adam cut to members ``keep`` (each member's weights and moments as they are)."""
-    kept = LAW.stack(model.config, [model.member_state(m) for m in keep]).train()
-    new = torch.optim.Adam(kept.parameters(), **opt.defaults)
-    for p, q in zip(model.parameters(), kept.parameters()):
-        old = opt.state[p]
-        new.state[q] = {k: v.clone() if k == 'step' else v[keep].clone() for k, v in old.items()}
-    return kept, new
+def adam(params, lr=1e-3, weight_decay=0.0, fused=True):
+    """Adam over the members' weights: elementwise, so each member's moments are its own.
+
+    ``fused``: torch's fused kernel, one pass over each weight (the same update, float rounding
+    aside); else the per-tensor loop of ``torch.optim.Adam`` (what training used before).
+    """
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=fused, foreach=False)
+
+
+class Group:
+    """The members of several folds as one batched model and its Adam, stepped together.
+
+    ``stepwise``: teacher-forced logits through the decoder's own step (``LAW.stepped``) instead
+    of the training forward (the benchmark's reference).
+    """
+
+    def __init__(self, folds, config, lr=1e-3, weight_decay=0.0, fused=True, stepwise=False):
+        """Build every fold's run and the batched model of all their members."""
+        self.table = Table()
+        self.runs = self.live = [Run(f, config, self.table) for f in folds]
+        width = max(len(r.vocab) for r in self.runs)
+        self.config = Config(**{**config, 'vocab_size': width})
+        self.model = LAW.stack(self.config, [widened(s, width) for r in self.runs for s in r.states]).train()
+        torch.manual_seed(folds[0].seed)
+        self.opt = adam(self.model.parameters(), lr, weight_decay, fused)
+        self.stepwise = stepwise
+
+    def members_of(self, run):
+        """Live ``run``'s members of the batched model as a model of their own."""
+        first = starts_of(self.live)[self.live.index(run)]
+        if first == 0 and run.fold.members == self.model.members:
+            return self.model
+        return LAW.stack(self.model.config, [self.model.member_state(m)
+                                             for m in range(first, first + run.fold.members)])
+
+    def step(self, batch, unk_rate=0.1, loss_per='step'):
+        """One Adam step of every live member on its own fold's next batch (eq. 11)."""
+        parts = list(zip(*(r.batch(self.config, batch, unk_rate) for r in self.live)))
+        tokens, lengths, rows = joined(parts[0]), torch.cat(parts[1]), joined(parts[2])
+        targets = joined(parts[3], -1)
+        noise = Noise(joined([n.words for n in parts[4]]), joined([n.steps for n in parts[4]])) \
+            if self.config.dropout else None
+        forward = self.model.stepped if self.stepwise else self.model
+        losses = loss_per_member(forward, self.table, tokens, lengths, rows, targets, loss_per, noise)
+        self.opt.zero_grad()
+        losses.sum().backward()
+        self.opt.step()
+        for r, loss in zip(self.live, losses.detach().split([r.fold.members for r in self.live])):
+            r.losses.append(loss)
+
+    def leave(self, done):
+        """The runs ``done`` leave the batch: the model and Adam keep the others' weights and moments."""
+        keep = [m for r, at in zip(self.live, starts_of(self.live)) if r not in done
+                for m in range(at, at + r.fold.members)]
+        self.live = [r for r in self.live if r not in done]
+        if not self.live:
+            return
+        kept = LAW.stack(self.model.config, [self.model.member_state(m) for m in keep]).train()
+        opt = adam(kept.parameters(), **{k: self.opt.defaults[k] for k in ('lr', 'weight_decay', 'fused')})
+        for p, q in zip(self.model.parameters(), kept.parameters()):
+            opt.state[q] = {k: v.clone() if k == 'step' else v[keep].clone()
+                            for k, v in self.opt.state[p].items()}
+        self.model, self.opt = kept, opt
 
 
 def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, unk_rate=0.1,
@@ -175,53 +230,32 @@ def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, un
     rows. A fold whose epochs are done leaves the batch. A fold with a ``start`` (``--init-from``)
     has epoch 0 (the start itself) as a candidate too, and its meta keeps ``start_valid_accuracy``.
     """
-    table = Table()
-    runs = [Run(f, config, table) for f in folds]
-    width = max(len(r.vocab) for r in runs)
-    group = Config(**{**config, 'vocab_size': width})
-    model = LAW.stack(group, [widened(s, width) for r in runs for s in r.states]).train()
-    torch.manual_seed(folds[0].seed)
-    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
+    group = Group(folds, config, lr, weight_decay)
     started = {}
-    for r, s in zip(runs, starts_of(runs)):
+    for r in group.runs:
         if r.fold.start is not None:                           # epoch 0: the members as given
-            r.validate(members_of_group(model, s, r.fold.members), 0)
+            r.validate(group.members_of(r), 0)
             started[id(r)] = [dict(m) for m in r.meta]
             if progress:
                 progress_bar.write(f'epoch 0 valid {sum(r.best) / r.fold.members:.4f}')
         r.next_epoch(batch)
-    live = [r for r in runs if epochs > 0]
-    total = epochs * max(len(r.batches) for r in runs)
+    if epochs == 0:
+        group.live = []
+    total = epochs * max(len(r.batches) for r in group.runs)
     shown = progress_bar.bar(desc='training', total=total, unit='batch') if progress else None
-    while live:
-        parts = list(zip(*(r.batch(group, batch, unk_rate) for r in live)))
-        tokens, lengths, rows = joined(parts[0]), torch.cat(parts[1]), joined(parts[2])
-        targets = joined(parts[3], -1)
-        noise = Noise(joined([n.words for n in parts[4]]), joined([n.steps for n in parts[4]])) \
-            if group.dropout else None
-        losses = loss_per_member(model, table, tokens, lengths, rows, targets, loss_per, noise)
-        opt.zero_grad()
-        losses.sum().backward()
-        opt.step()
-        for r, loss in zip(live, losses.detach().split([r.fold.members for r in live])):
-            r.losses.append(loss)
+    while group.live:
+        group.step(batch, unk_rate, loss_per)
         if shown is not None:
             shown.update()
-        keep = []
-        for r, at in zip(live, starts_of(live)):
+        for r in group.live:
             if len(r.losses) == len(r.batches):               # the fold's epoch is over
-                r.end_epoch(members_of_group(model, at, r.fold.members), progress)
+                r.end_epoch(group.members_of(r), progress)
                 if r.epoch < epochs:
                     r.next_epoch(batch)
-            if not r.done(epochs):
-                keep += range(at, at + r.fold.members)
-        if len(keep) < model.members:                         # folds that are done leave the batch
-            live = [r for r in live if not r.done(epochs)]
-            if live:
-                model, opt = keep_members(model, opt, keep)
+        group.leave([r for r in group.live if r.done(epochs)])
     if shown is not None:
         shown.close()
-    return [r.result(started.get(id(r))) for r in runs]
+    return [r.result(started.get(id(r))) for r in group.runs]
 
 
 def starts_of(runs):
@@ -233,26 +267,11 @@ def starts_of(runs):
     return out
 
 
-def members_of_group(model, first, members):
-    """Members ``first`` ... ``first + members - 1`` of ``model`` as a model of their own."""
-    if first == 0 and members == model.members:
-        return model
-    return LAW.stack(model.config, [model.member_state(m) for m in range(first, first + members)])
-
-
 def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
           unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0, start=None):
     """Train one fold (``train_folds``); return (model of each member's best epoch, vocabulary, meta)."""
     fold = Fold(train_set, valid_set, seed, members, first, start, log)
     return train_folds([fold], config, epochs, batch, lr, weight_decay, unk_rate, progress, loss_per)[0]
-
-
-def seeds(text):
-    """Parse --seed: one whole number, or several comma-separated ('0,1,2')."""
-    try:
-        return tuple(int(v) for v in text.split(','))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected comma-separated whole numbers, not {text!r}') from None
 
 
 def options(prog='law-nav train'):
@@ -311,7 +330,7 @@ def options(prog='law-nav train'):
                              'vocabulary and model options) instead of fresh weights; epoch 0 is '
                              'the start (default: fresh weights)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the split, shuffles and init')
-    parser.add_argument('--seeds', type=seeds, metavar='S,S...',
+    parser.add_argument('--seeds', type=numbers, metavar='S,S...',
                         help='several seeds instead of --seed, trained as one batched model, each '
                              'seed\'s folds in OUT/seed-<S> (default: --seed alone)')
     parser.add_argument('--limit', type=int,

@@ -63,16 +63,21 @@ def fold_folders(args):
             (name if args.held_out == 'all' else '') for seed in args.seeds or (args.seed,) for name in maps}
 
 
+def model_config(args):
+    """The model options of ``law-nav train``'s ``args`` (``model.Config`` less the vocabulary)."""
+    return {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
+            'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
+            'head': args.head, 'words': args.words,
+            'buckets': args.buckets if args.words == 'chargram' else 0}
+
+
 def run(args):
     """``law-nav train``: every fold and seed of ``args`` as one batched model; {folder: its record}.
 
     Each fold's folder is written as a training of that fold alone writes it (``member-NN.pt``,
     ``train.jsonl``, ``fold.json``; its options are those of the lone command).
     """
-    config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
-              'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
-              'head': args.head, 'words': args.words,
-              'buckets': args.buckets if args.words == 'chargram' else 0}
+    config = model_config(args)
     folders = fold_folders(args)
     init = {key: Path(args.init_from) / folder.relative_to(args.out) for key, folder in folders.items()} \
         if args.init_from else {}

@@ -1,7 +1,7 @@
 """Model shapes and masking, the ensemble rule, and the batched ensemble against per-member runs."""
 import torch
 
-from law_nav.model import LAW, Config
+from law_nav.model import LAW, Config, Noise
 from law_nav.policy import Policy, Vocabulary
 from law_nav_sim.observation import observe
 from law_nav_sim.world import Pose, load_world
@@ -24,15 +24,33 @@ def test_forward_shapes():
     assert torch.allclose(logits, stepped(model, tokens, lengths, y), atol=1e-6)
 
 
-def stepped(model, tokens, lengths, y):
+def stepped(model, tokens, lengths, y, noise=None):
     """Teacher forcing by hand: one decoder step per world state, each from the previous state."""
     with torch.no_grad():
-        memory = model.encode(tokens, lengths)
-        state, out = model.initial_state(memory), []
-        for t in range(y.shape[2]):
-            q, state = model.step(memory, state, y[:, :, t])
-            out.append(q)
-    return torch.stack(out, 2)
+        return model.stepped(tokens, lengths, y, noise)
+
+
+def test_training_forward_is_the_decoders_steps_with_the_same_dropout_masks():
+    """LAW.forward (training: everything off the recurrence at once, the backward LSTM over each
+    sentence reversed) gives the logits and gradients of ``encode`` and ``step``, dropout masks
+    included."""
+    g = torch.Generator().manual_seed(3)
+    tokens, lengths = torch.randint(2, 12, (3, 4, 6), generator=g), torch.tensor([[6, 2, 1, 5]] * 3)
+    y = torch.rand(3, 4, 5, 78, generator=g)
+    noise = Noise((torch.rand(3, 4, 6, 8, generator=g) < 0.5) * 2.0,
+                  (torch.rand(3, 5, 2, 4, 6, generator=g) < 0.5) * 2.0)
+    for kw in ({}, {'init': 'encoder'}, {'head': 'view'}, {'encoder': 'uni'}, {'aligner': 'none'}):
+        model = small(members=3, seed=2, **kw)
+        forward = model(tokens, lengths, y, noise)
+        assert torch.allclose(forward, stepped(model, tokens, lengths, y, noise), atol=1e-6), kw
+        assert not torch.allclose(forward, stepped(model, tokens, lengths, y), atol=1e-3), kw
+        # and the same gradients (the recurrent weights' summed in one product at the end)
+        weights = [p for p in model.parameters()]
+        grads = torch.autograd.grad(forward.square().sum(), weights)
+        reference = torch.autograd.grad(model.stepped(tokens, lengths, y, noise).square().sum(), weights)
+        for (name, _), a, b in zip(model.named_parameters(), grads, reference):
+            assert torch.allclose(a, b, atol=1e-5), (kw, name)
+        assert any(a.abs().max() > 1e-3 for a in grads)
 
 
 def test_padding_changes_nothing():
