@@ -60,7 +60,7 @@ def initial_member(config, seed):
 
 @dataclass
 class Fold:
-    """One fold's part of a training: its examples, seed, members ``first`` ... and where to log.
+    """One fold's part of a training: its examples, seed, number of members and where to log.
 
     ``start`` = (config, words, member states) of trained members to go on from (``--init-from``).
     """
@@ -69,7 +69,6 @@ class Fold:
     valid: list
     seed: int = 0
     members: int = 10
-    first: int = 0
     start: tuple = None
     log: object = None
     name: str = ''
@@ -80,7 +79,7 @@ class Run:
 
     def __init__(self, fold, config, table):
         """Build the fold's vocabulary and data; draw (or take) its members' initial weights."""
-        ids = range(fold.first, fold.first + fold.members)
+        ids = range(fold.members)
         self.fold, self.table, self.epoch = fold, table, 0
         self.gens = [torch.Generator().manual_seed(member_seed(fold.seed, m)) for m in ids]
         self.vocab = Vocabulary.build((e.tokens for e in fold.train), buckets=config.get('buckets', 0))
@@ -101,7 +100,7 @@ class Run:
         for m, a in enumerate(acc):
             if a > self.best[m]:
                 self.best[m], self.best_states[m] = a, model.member_state(m)
-                self.meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': self.fold.first + m}
+                self.meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': m}
         return acc
 
     def next_epoch(self, batch):
@@ -121,7 +120,7 @@ class Run:
         return self.epoch == epochs and len(self.losses) == len(self.batches)
 
     def end_epoch(self, model, progress):
-        """Validate, log the epoch's line, keep each member's best; whether more epochs are due."""
+        """Validate the fold's members (``model``), keep each one's best, log the epoch's line."""
         train_time = time.time() - self.t0
         per_member = torch.stack(self.losses).mean(0)
         acc = self.validate(model, self.epoch)
@@ -265,13 +264,6 @@ def starts_of(runs):
         out.append(at)
         at += r.fold.members
     return out
-
-
-def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
-          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0, start=None):
-    """Train one fold (``train_folds``); return (model of each member's best epoch, vocabulary, meta)."""
-    fold = Fold(train_set, valid_set, seed, members, first, start, log)
-    return train_folds([fold], config, epochs, batch, lr, weight_decay, unk_rate, progress, loss_per)[0]
 
 
 def options(prog='law-nav train'):

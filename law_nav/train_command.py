@@ -86,7 +86,7 @@ def run(args):
         train_set, valid_set, record = fold_examples(args, name, seed)
         start = members_of(init[name, seed], 0, args.members) if args.init_from else None
         options = {k: v for k, v in vars(args).items() if k not in ('out', 'quiet')}
-        jobs.append((folder, Fold(train_set, valid_set, seed, args.members, 0, start,
+        jobs.append((folder, Fold(train_set, valid_set, seed, args.members, start,
                                   name='' if len(folders) == 1 else f'{folder.relative_to(args.out)}'),
                      {**record, 'options': {**options, 'held_out': name, 'seed': seed, 'seeds': None}}))
     for folder, _, _ in jobs:
