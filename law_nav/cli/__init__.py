@@ -15,6 +15,7 @@ COMMANDS = {
                       'train a speaker P(words | route) on one fold (reranking)'),
     'augment': ('law_nav.cli.augment',
                 'synthetic training instructions: sampled routes described by a speaker'),
+    'grid': ('law_nav.cli.grid', 'a grid of train, train-speaker and evaluate jobs as Ray tasks (resumable)'),
     'evaluate': ('law_nav.cli.evaluate', 'decode a test set with trained models and score it'),
     'report': ('law_nav.cli.report', 'regenerate docs/RESULTS.md from the shipped models'),
     'bench': ('law_nav.cli.bench', 'time training and decoding'),
