@@ -2,7 +2,9 @@
 
 Folds and their protocols (vdev, vtest, default) are ``law_nav.folds``.
 Each member trains on its own shuffle of the data and keeps its own best epoch by greedy
-validation accuracy (the task metric, not log-likelihood). One JSON line per epoch is logged
+validation accuracy (the task metric, not log-likelihood). ``--held-out all`` (and ``--seeds``)
+trains the members of several folds (and seeds) as one batched model, each on its own fold's data
+and writes each fold's folder as a training of that fold alone would. One JSON line per epoch is logged
 (train.jsonl); fold.json records the options and each member's chosen epoch.
 ``--mirror`` (on by default) adds the mirror image of every training sentence: its map reflected
 left-right and the words and actions ``left`` and ``right`` swapped (``corpus.mirror``).
@@ -11,21 +13,18 @@ The option defaults are the configuration of the shipped vDev models (docs/EXPER
 import argparse
 import json
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
 import torch
 import torch.nn.functional as F
 
 from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
-from law_nav.batch import Data, Table, member_seed
-from law_nav.checkpoint import load_member
+from law_nav.batch import Data, Table, joined, member_seed
 from law_nav.corpus import MAPS
-from law_nav.folds import (
-    PROTOCOLS,
-)
-from law_nav.model import LAW, Config
-from law_nav.options import HelpFormatter
+from law_nav.folds import PROTOCOLS
+from law_nav.model import LAW, Config, Noise
+from law_nav.options import HelpFormatter, numbers
 from law_nav.policy import Vocabulary
 
 
@@ -59,99 +58,212 @@ def initial_member(config, seed):
     return LAW(config, 1).member_state(0)
 
 
-def train(train_set, valid_set, config, members=10, epochs=20, batch=2, lr=1e-3, weight_decay=0.0,
-          unk_rate=0.1, seed=0, log=None, progress=True, loss_per='step', first=0, start=None):
-    """Train; return (model holding each member's best epoch, vocabulary, per-member meta).
+@dataclass
+class Fold:
+    """One fold's part of a training: its examples, seed, number of members and where to log.
 
-    The members are numbers ``first`` ... ``first + members - 1`` of the ensemble. Each draws its
-    random numbers from its own seed (``member_seed``) and its updates do not depend on the others,
-    so an ensemble trained in slices (``--member-range``) matches one run, up to float rounding.
-    ``start`` = (config, words, member states) of trained members to go on from (``--init-from``):
-    they must have this fold's vocabulary; epoch 0 (the start itself) is then a candidate too, and
-    each member's meta keeps its ``start_valid_accuracy``.
+    ``start`` = (config, words, member states) of trained members to go on from (``--init-from``).
     """
-    ids = range(first, first + members)
-    gens = [torch.Generator().manual_seed(member_seed(seed, m)) for m in ids]
-    vocab = Vocabulary.build((e.tokens for e in train_set), buckets=config.get('buckets', 0))
-    config = Config(**{**config, 'vocab_size': len(vocab)})
-    if start is not None and (start[0] != config or start[1] != vocab.words[2:]):
-        raise ValueError('--init-from: the members were trained with another config or vocabulary '
-                         'than this fold and these options give')
-    table = Table()
-    data, valid = Data(train_set, vocab, table), Data(valid_set, vocab, table)
-    states = start[2] if start else [initial_member(config, member_seed(seed, m)) for m in ids]
-    model = LAW.stack(config, states).train()
-    torch.manual_seed(seed)
-    opt = torch.optim.Adam(model.parameters(), lr=lr, weight_decay=weight_decay)
-    best = [-1.0] * members
-    best_state = {k: v.clone() for k, v in model.state_dict().items()}
-    meta = [{} for _ in range(members)]
-    if start:                                               # epoch 0: the members as given
-        best = accuracy_per_member(model, table, valid, members).tolist()
-        meta = [{'epoch': 0, 'valid_accuracy': a, 'member': first + m} for m, a in enumerate(best)]
-        if progress:
-            progress_bar.write(f'epoch 0 valid {sum(best) / members:.4f}')
-    started = [dict(m) for m in meta]
-    for epoch in range(1, epochs + 1):
-        t0, total, per_member = time.time(), 0.0, torch.zeros(members)
-        batches = data.bucketed(gens, batch)
-        steps = len(batches)
-        shown = progress_bar.bar(batches, f'epoch {epoch}', unit='batch') if progress else batches
-        for s, index in enumerate(shown):
-            tokens, lengths, rows, targets = data.batch(index, unk_rate, gens)
-            noise = data.noise(config, gens, batch, tokens.shape[2], rows.shape[-1]) \
-                if config.dropout else None
-            losses = loss_per_member(model, table, tokens, lengths, rows, targets, loss_per, noise)
-            loss = losses.sum()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += loss.item() / members
-            per_member += losses.detach()
-            if progress and s % 50 == 0:
-                shown.set_postfix(loss=f'{total / (s + 1):.4f}', refresh=False)
-        train_time = time.time() - t0
-        acc = accuracy_per_member(model, table, valid, members).tolist()
+
+    train: list
+    valid: list
+    seed: int = 0
+    members: int = 10
+    start: tuple = None
+    log: object = None
+    name: str = ''
+
+
+class Run:
+    """A fold while it trains: its vocabulary, data, members' generators, best epochs, log lines."""
+
+    def __init__(self, fold, config, table):
+        """Build the fold's vocabulary and data; draw (or take) its members' initial weights."""
+        ids = range(fold.members)
+        self.fold, self.table, self.epoch = fold, table, 0
+        self.gens = [torch.Generator().manual_seed(member_seed(fold.seed, m)) for m in ids]
+        self.vocab = Vocabulary.build((e.tokens for e in fold.train), buckets=config.get('buckets', 0))
+        self.config = Config(**{**config, 'vocab_size': len(self.vocab)})
+        start = fold.start
+        if start is not None and (start[0] != self.config or start[1] != self.vocab.words[2:]):
+            raise ValueError('--init-from: the members were trained with another config or vocabulary '
+                             'than this fold and these options give')
+        self.data, self.valid = Data(fold.train, self.vocab, table), Data(fold.valid, self.vocab, table)
+        self.states = start[2] if start else [initial_member(self.config, member_seed(fold.seed, m))
+                                              for m in ids]
+        self.best, self.best_states = [-1.0] * fold.members, list(self.states)
+        self.meta = [{} for _ in ids]
+
+    def validate(self, model, epoch):
+        """Greedy validation of the fold's members (``model``); keep each member's best epoch so far."""
+        acc = accuracy_per_member(model, self.table, self.valid, self.fold.members).tolist()
         for m, a in enumerate(acc):
-            if a > best[m]:
-                best[m] = a
-                state = model.state_dict()
-                for k in best_state:
-                    best_state[k][m] = state[k][m]
-                meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': first + m}
-        record = {'epoch': epoch, 'loss': total / steps, 'valid_accuracy': sum(acc) / members,
-                  'valid_accuracy_members': acc, 'loss_members': (per_member / steps).tolist(),
-                  'train_seconds': train_time,
-                  'seconds': time.time() - t0}
+            if a > self.best[m]:
+                self.best[m], self.best_states[m] = a, model.member_state(m)
+                self.meta[m] = {'epoch': epoch, 'valid_accuracy': a, 'member': m}
+        return acc
+
+    def next_epoch(self, batch):
+        """Start the next epoch: every member's own order of the batches (``Data.bucketed``)."""
+        self.epoch += 1
+        self.batches, self.losses, self.t0 = self.data.bucketed(self.gens, batch), [], time.time()
+
+    def batch(self, config, batch, unk_rate):
+        """The fold's next (M_k, B) batch and dropout masks, drawn as a lone training draws them."""
+        tokens, lengths, rows, targets = self.data.batch(self.batches[len(self.losses)], unk_rate, self.gens)
+        noise = self.data.noise(config, self.gens, batch, tokens.shape[2], rows.shape[-1]) \
+            if config.dropout else None
+        return tokens, lengths, rows, targets, noise
+
+    def done(self, epochs):
+        """Whether the fold has trained all its ``epochs``."""
+        return self.epoch == epochs and len(self.losses) == len(self.batches)
+
+    def end_epoch(self, model, progress):
+        """Validate the fold's members (``model``), keep each one's best, log the epoch's line."""
+        train_time = time.time() - self.t0
+        per_member = torch.stack(self.losses).mean(0)
+        acc = self.validate(model, self.epoch)
+        members = self.fold.members
+        record = {'epoch': self.epoch, 'loss': per_member.sum().item() / members,
+                  'valid_accuracy': sum(acc) / members, 'valid_accuracy_members': acc,
+                  'loss_members': per_member.tolist(), 'train_seconds': train_time,
+                  'seconds': time.time() - self.t0}
         if progress:
-            progress_bar.write(f'epoch {epoch} loss {record["loss"]:.4f} valid '
-                               f'{record["valid_accuracy"]:.4f} ({record["seconds"]:.1f}s)')
-        if log is not None:
-            log.write(json.dumps(record) + '\n')
-            log.flush()
-    model.load_state_dict(best_state)
-    if start:
-        meta = [{**m, 'start_valid_accuracy': s['valid_accuracy']} for m, s in zip(meta, started)]
-    return model, vocab, meta
+            progress_bar.write(f'{self.fold.name + " " if self.fold.name else ""}epoch {self.epoch} loss '
+                               f'{record["loss"]:.4f} valid {record["valid_accuracy"]:.4f} '
+                               f'({record["seconds"]:.1f}s)')
+        if self.fold.log is not None:
+            self.fold.log.write(json.dumps(record) + '\n')
+            self.fold.log.flush()
+
+    def result(self, started):
+        """(model of the members' best epochs, vocabulary, per-member meta) of the finished fold."""
+        width = len(self.vocab)
+        states = [{**s, 'embed': s['embed'][:, :width]} for s in self.best_states]
+        meta = self.meta if started is None else \
+            [{**m, 'start_valid_accuracy': s['valid_accuracy']} for m, s in zip(self.meta, started)]
+        return LAW.stack(self.config, states), self.vocab, meta
 
 
-def member_range(text):
-    """Parse ``A:B`` (0 <= A < B) for --member-range."""
-    try:
-        first, last = (int(v) for v in text.split(':'))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'expected A:B with whole numbers, not {text!r}') from None
-    if not 0 <= first < last:
-        raise argparse.ArgumentTypeError(f'expected 0 <= A < B, not {text!r}')
-    return first, last
+def widened(state, width):
+    """A member state whose embedding has ``width`` rows: its own rows first, zeros after."""
+    embed = state['embed']
+    return {**state, 'embed': F.pad(embed, (0, 0, 0, width - embed.shape[1]))}
 
 
-def members_of(folder, first, last):
-    """(config, words, states) of members ``first`` ... ``last - 1`` in ``folder`` (--init-from)."""
-    loaded = [load_member(Path(folder) / f'member-{m:02d}.pt') for m in range(first, last)]
-    if any(c != loaded[0][0] or w != loaded[0][1] for c, w, _, _ in loaded):
-        raise ValueError(f'--init-from {folder}: its members disagree in config or vocabulary')
-    return loaded[0][0], loaded[0][1], [state for _, _, state, _ in loaded]
+def adam(params, lr=1e-3, weight_decay=0.0, fused=True):
+    """Adam over the members' weights: elementwise, so each member's moments are its own.
+
+    ``fused``: torch's fused kernel, one pass over each weight (the same update, float rounding
+    aside); else the per-tensor loop of ``torch.optim.Adam`` (what training used before).
+    """
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=fused, foreach=False)
+
+
+class Group:
+    """The members of several folds as one batched model and its Adam, stepped together.
+
+    ``stepwise``: teacher-forced logits through the decoder's own step (``LAW.stepped``) instead
+    of the training forward (the benchmark's reference).
+    """
+
+    def __init__(self, folds, config, lr=1e-3, weight_decay=0.0, fused=True, stepwise=False):
+        """Build every fold's run and the batched model of all their members."""
+        self.table = Table()
+        self.runs = self.live = [Run(f, config, self.table) for f in folds]
+        width = max(len(r.vocab) for r in self.runs)
+        self.config = Config(**{**config, 'vocab_size': width})
+        self.model = LAW.stack(self.config, [widened(s, width) for r in self.runs for s in r.states]).train()
+        torch.manual_seed(folds[0].seed)
+        self.opt = adam(self.model.parameters(), lr, weight_decay, fused)
+        self.stepwise = stepwise
+
+    def members_of(self, run):
+        """Live ``run``'s members of the batched model as a model of their own."""
+        first = starts_of(self.live)[self.live.index(run)]
+        if first == 0 and run.fold.members == self.model.members:
+            return self.model
+        return LAW.stack(self.model.config, [self.model.member_state(m)
+                                             for m in range(first, first + run.fold.members)])
+
+    def step(self, batch, unk_rate=0.1, loss_per='step'):
+        """One Adam step of every live member on its own fold's next batch (eq. 11)."""
+        parts = list(zip(*(r.batch(self.config, batch, unk_rate) for r in self.live)))
+        tokens, lengths, rows = joined(parts[0]), torch.cat(parts[1]), joined(parts[2])
+        targets = joined(parts[3], -1)
+        noise = Noise(joined([n.words for n in parts[4]]), joined([n.steps for n in parts[4]])) \
+            if self.config.dropout else None
+        forward = self.model.stepped if self.stepwise else self.model
+        losses = loss_per_member(forward, self.table, tokens, lengths, rows, targets, loss_per, noise)
+        self.opt.zero_grad()
+        losses.sum().backward()
+        self.opt.step()
+        for r, loss in zip(self.live, losses.detach().split([r.fold.members for r in self.live])):
+            r.losses.append(loss)
+
+    def leave(self, done):
+        """The runs ``done`` leave the batch: the model and Adam keep the others' weights and moments."""
+        keep = [m for r, at in zip(self.live, starts_of(self.live)) if r not in done
+                for m in range(at, at + r.fold.members)]
+        self.live = [r for r in self.live if r not in done]
+        if not self.live:
+            return
+        kept = LAW.stack(self.model.config, [self.model.member_state(m) for m in keep]).train()
+        opt = adam(kept.parameters(), **{k: self.opt.defaults[k] for k in ('lr', 'weight_decay', 'fused')})
+        for p, q in zip(self.model.parameters(), kept.parameters()):
+            opt.state[q] = {k: v.clone() if k == 'step' else v[keep].clone()
+                            for k, v in self.opt.state[p].items()}
+        self.model, self.opt = kept, opt
+
+
+def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, unk_rate=0.1,
+                progress=True, loss_per='step'):
+    """Train the members of several folds as one batched model; one (model, vocabulary, meta) per fold.
+
+    Every member trains on its own fold's data with its own seed (``member_seed``), shuffles, word
+    dropout and dropout masks, drawn as a training of its fold alone draws them, and its Adam
+    moments and best epoch (greedy validation accuracy on its own fold) are its own: a member
+    trained with others gets the weights it gets alone, up to float rounding. The members' word
+    embeddings are one table as wide as the largest vocabulary, member m's own ids in its first
+    rows. A fold whose epochs are done leaves the batch. A fold with a ``start`` (``--init-from``)
+    has epoch 0 (the start itself) as a candidate too, and its meta keeps ``start_valid_accuracy``.
+    """
+    group = Group(folds, config, lr, weight_decay)
+    started = {}
+    for r in group.runs:
+        if r.fold.start is not None:                           # epoch 0: the members as given
+            r.validate(group.members_of(r), 0)
+            started[id(r)] = [dict(m) for m in r.meta]
+            if progress:
+                progress_bar.write(f'epoch 0 valid {sum(r.best) / r.fold.members:.4f}')
+        r.next_epoch(batch)
+    if epochs == 0:
+        group.live = []
+    total = epochs * max(len(r.batches) for r in group.runs)
+    shown = progress_bar.bar(desc='training', total=total, unit='batch') if progress else None
+    while group.live:
+        group.step(batch, unk_rate, loss_per)
+        if shown is not None:
+            shown.update()
+        for r in group.live:
+            if len(r.losses) == len(r.batches):               # the fold's epoch is over
+                r.end_epoch(group.members_of(r), progress)
+                if r.epoch < epochs:
+                    r.next_epoch(batch)
+        group.leave([r for r in group.live if r.done(epochs)])
+    if shown is not None:
+        shown.close()
+    return [r.result(started.get(id(r))) for r in group.runs]
+
+
+def starts_of(runs):
+    """The first member of each run in the batch."""
+    out, at = [], 0
+    for r in runs:
+        out.append(at)
+        at += r.fold.members
+    return out
 
 
 def options(prog='law-nav train'):
@@ -159,16 +271,14 @@ def options(prog='law-nav train'):
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=HelpFormatter)
     parser.add_argument('--protocol', choices=PROTOCOLS, default='vdev', help='which folds (see above)')
-    parser.add_argument('--held-out', choices=MAPS,
-                        help='test map (vdev, vtest; default: none, required there)')
+    parser.add_argument('--held-out', choices=MAPS + ('all',),
+                        help='test map (vdev, vtest; default: none, required there); all: the three '
+                             'folds as one batched model, each written to OUT/<map>')
     parser.add_argument('--lang', choices=tuple(corpus.LANGUAGES), default='en',
                         help='instruction language: en (SingleSentence.xml) or zh (the Mandarin '
                              'translation, one token per character); stored in every member file')
     parser.add_argument('--out', required=True, help='folder for member-NN.pt and train.jsonl')
     parser.add_argument('--members', type=int, default=10, help='ensemble size')
-    parser.add_argument('--member-range', type=member_range, metavar='A:B',
-                        help='train only members A ... B-1 of the ensemble (default: 0:MEMBERS); '
-                             'slices trained apart and joined by law-nav merge equal one run')
     parser.add_argument('--epochs', type=int, default=20, help='training epochs')
     parser.add_argument('--batch', type=int, default=2, help='examples per member per step')
     parser.add_argument('--lr', type=float, default=1e-3, help='Adam learning rate')
@@ -212,6 +322,9 @@ def options(prog='law-nav train'):
                              'vocabulary and model options) instead of fresh weights; epoch 0 is '
                              'the start (default: fresh weights)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the split, shuffles and init')
+    parser.add_argument('--seeds', type=numbers, metavar='S,S...',
+                        help='several seeds instead of --seed, trained as one batched model, each '
+                             'seed\'s folds in OUT/seed-<S> (default: --seed alone)')
     parser.add_argument('--limit', type=int,
                         help='use only the first N train/validation examples (default: all)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
