@@ -47,7 +47,9 @@ def test_set(task, maps, limit, lang='en', heading='convention'):
     ``heading``: where an unknown start heading starts (``folds.examples_of``).
     """
     single = {e.id: e for e in corpus.load_single(lang=lang)}
-    return [(e, [e.text] if task == 'single' else [single[i].text for i in e.sentence_ids] or [e.text])
+    split = corpus.language(lang).split_sentences    # a paragraph without sentences: as evaluate cuts it
+    return [(e, [e.text] if task == 'single' else [single[i].text for i in e.sentence_ids] or
+             split(e.text) or [e.text])
             for name in maps for e, _ in folds.examples_of(task, name, heading=heading, lang=lang)[:limit]]
 
 

@@ -364,3 +364,13 @@ def test_an_instruction_that_times_out_is_listed_as_failed_and_the_run_goes_on(m
     outcomes = [json.loads(m.data) for t, _, m in bag.messages(path, ('/outcome',))]
     assert len(outcomes) == limit and outcomes[-1]['id'] != timed_out   # the run went on
     assert [o['status'] for o in outcomes if o['id'] == timed_out] == ['timeout']
+
+
+def test_every_example_is_sent_as_the_sentences_evaluate_decodes():
+    """A paragraph without corpus sentences (4 of them) goes out cut as evaluate cuts it, not as one."""
+    for task in ('single', 'multi'):
+        sent = record_module.test_set(task, corpus.MAPS, None)
+        decoded = [words for name in corpus.MAPS for _, words in folds.examples_of(task, name)]
+        assert [[corpus.tokenize(t) for t in texts] for _, texts in sent] == decoded
+    paragraphs = record_module.test_set('multi', corpus.MAPS, None)
+    assert any(not e.sentence_ids and len(texts) > 1 for e, texts in paragraphs)
