@@ -23,8 +23,13 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Keep the description's line breaks; end an option's help with its default.
 
     An option whose help already speaks of its default, a flag (default off), a required option
-    and one whose default is None (its help says what happens then) are shown as written.
+    and one whose default is None (its help says what happens then) are shown as written. The
+    reST code marks (double back-ticks) of the docstrings the descriptions come from are dropped.
     """
+
+    def format_help(self):
+        """The help text, code marks dropped."""
+        return super().format_help().replace('``', '')
 
     def _get_help_string(self, action):
         text = action.help or ''

@@ -40,3 +40,13 @@ def test_every_option_has_a_description_and_shows_its_default(command, monkeypat
             missing.append(f'{"/".join(action.option_strings) or action.dest}: {text!r}')
     assert not missing, f'law-nav {command}: ' + '; '.join(missing)
     assert parser.format_help()   # every help string formats
+
+
+def test_help_shows_no_rest_code_marks(monkeypatch):
+    """The descriptions are module docstrings, with ``code`` in reST: --help shows it plainly."""
+    parsers = {command: parser_of(command, monkeypatch) for command in cli.COMMANDS}
+    assert any('``' in (p.description or '') for p in parsers.values())   # there are marks to drop
+    for command, parser in parsers.items():
+        text = parser.format_help()
+        assert '``' not in text, command
+    assert 'ros2 launch law_nav law_nav.launch.py needs the launch packages' in parsers['up'].format_help()
