@@ -129,10 +129,10 @@ def test_augment_writes_legal_routes_on_the_folds_training_maps_only(synthetic):
 
 @needs_corpus
 def test_a_speaker_of_another_fold_and_a_held_out_map_line_are_refused(spoken, synthetic, tmp_path, capsys):
-    with pytest.raises(SystemExit):
-        cli.main(['augment', '--speaker', str(spoken), '--held-out', 'grid', '--count', '3',
-                  '--out', str(tmp_path / 'x.jsonl')])
-    assert 'the speaker of fold vdev/l, not of vdev/grid' in capsys.readouterr().err
+    assert cli.main(['augment', '--speaker', str(spoken), '--held-out', 'grid', '--count', '3',
+                     '--out', str(tmp_path / 'x.jsonl')]) == 1   # a data problem, not a usage one
+    assert capsys.readouterr().err == \
+        f'law-nav augment: {spoken}: the speaker of fold vdev/l, not of vdev/grid\n'
     line = json.loads(synthetic.read_text().splitlines()[0])
     bad = tmp_path / 'bad.jsonl'
     bad.write_text(json.dumps({**line, 'map': 'l'}) + '\n')

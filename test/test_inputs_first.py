@@ -5,8 +5,9 @@ import re
 import subprocess
 import sys
 
+import pytest
 import torch
-from conftest import REPO
+from conftest import REPO, needs_corpus
 from helpers.processes import LAW_NAV
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
@@ -98,3 +99,44 @@ def test_score_of_a_bag_without_episodes_fails(tmp_path):
     for json_flag in ([], ['--json']):
         done = law_nav('score', str(tmp_path / 'bag'), *json_flag)
         assert done.returncode == 1 and 'no finished episode' in done.stderr
+
+
+CORPUS_COMMANDS = {   # command: arguments that would work with the corpus
+    'train': ['--protocol', 'vdev', '--held-out', 'l', '--out', 'OUT'],
+    'train-speaker': ['--protocol', 'vdev', '--held-out', 'l', '--out', 'OUT'],
+    'augment': ['--speaker', str(REPO / 'models' / 'vdev-speaker' / 'l'), '--held-out', 'l',
+                '--count', '2', '--out', 'OUT'],
+    'bench-planner': ['-n', '1'],
+    'bench': ['--skip-train', '--sentences', '2'],
+    'soak': ['-n', '1', '--only', 'soak'],
+}
+
+
+@pytest.mark.parametrize('command', CORPUS_COMMANDS)
+def test_a_missing_corpus_is_one_line_and_status_1(command, tmp_path):
+    nowhere = tmp_path / 'nowhere'
+    args = [str(tmp_path / 'out') if a == 'OUT' else a for a in CORPUS_COMMANDS[command]]
+    env = dict(os.environ, LAW_NAV_DATA=str(nowhere))
+    done = subprocess.run([*LAW_NAV, command, *args], capture_output=True, text=True, timeout=300,
+                          cwd=tmp_path, env=env)
+    assert (done.returncode, done.stdout) == (1, '')
+    assert done.stderr.startswith(f'law-nav {command}: SAIL corpus file not found: {nowhere}/'), done.stderr
+    assert done.stderr.count('\n') == 1 and f"LAW_NAV_DATA is '{nowhere}'" in done.stderr
+
+
+def test_augment_with_a_missing_speaker_folder_is_one_line_and_status_1(tmp_path):
+    done = law_nav('augment', '--speaker', str(tmp_path / 'nowhere'), '--held-out', 'l', '--count', '2',
+                   '--out', str(tmp_path / 'out.jsonl'))
+    assert done.returncode == 1
+    assert done.stderr == f'law-nav augment: no speaker-*.pt speaker files in {tmp_path / "nowhere"}\n'
+
+
+@needs_corpus
+def test_train_with_an_unreadable_synthetic_file_is_one_line_and_status_1(tmp_path):
+    (tmp_path / 'bad.jsonl').write_text('not json\n')
+    for name, says in (('bad.jsonl', 'bad.jsonl line 1: Expecting value'),
+                       ('missing.jsonl', 'missing.jsonl: No such file or directory')):
+        done = law_nav('train', '--protocol', 'vdev', '--held-out', 'l', '--limit', '5', '--epochs', '1',
+                       '--synthetic', str(tmp_path / name), '--out', str(tmp_path / 'out'))
+        assert done.returncode == 1 and done.stderr.count('\n') == 1, done.stderr
+        assert done.stderr.startswith(f'law-nav train: --synthetic {tmp_path}/') and says in done.stderr

@@ -1,10 +1,14 @@
 """The ``law-nav`` command line: ``law-nav <command> [options]``, one thin module per command.
 
 A command's module (``law_nav.cli.<command>``) parses the options and calls library code; no
-module imports a command's module.
+module imports a command's module. A world, corpus or model problem that a command does not handle
+itself is one line on stderr (``law-nav <command>: reason``) and exit status 1, not a traceback.
 """
 import importlib
 import sys
+
+from law_nav.model_files import ModelError
+from law_nav_sim.world import WorldError
 
 COMMANDS = {
     'replay': ('law_nav.cli.replay', 'replay every gold action sequence on its map'),
@@ -44,8 +48,13 @@ def main(argv=None):
     if not argv or argv[0] in ('-h', '--help') or argv[0] not in COMMANDS:
         print(usage(), file=sys.stdout if argv and argv[0] in ('-h', '--help') else sys.stderr)
         return 0 if argv and argv[0] in ('-h', '--help') else 2
+    prog = f'law-nav {argv[0]}'
     module = importlib.import_module(COMMANDS[argv[0]][0])
-    return module.main(argv[1:], prog=f'law-nav {argv[0]}') or 0
+    try:
+        return module.main(argv[1:], prog=prog) or 0
+    except (WorldError, ModelError) as e:   # bad input, e.g. no corpus at LAW_NAV_DATA
+        print(f'{prog}: {e}', file=sys.stderr)
+        return 1
 
 
 if __name__ == '__main__':

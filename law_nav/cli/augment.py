@@ -6,6 +6,7 @@ training routes, and describes each with the speaker (greedy, or --sample). Writ
 """
 import argparse
 import json
+import sys
 
 import torch
 
@@ -37,8 +38,9 @@ def main(argv=None, prog='law-nav augment'):
     try:
         records = augment.synthesize(args.speaker, args.protocol, args.held_out, args.count, args.seed,
                                      args.sample, args.mirror)
-    except ValueError as e:
-        parser.error(str(e))
+    except ValueError as e:   # a speaker of another fold, no corpus: a data problem, not usage
+        print(f'{prog}: {e}', file=sys.stderr)
+        return 1
     augment.write(args.out, records)
     print(json.dumps({'examples': len(records), 'maps': sorted({r['map'] for r in records}),
                       'mean_words': sum(len(r['tokens']) for r in records) / len(records),

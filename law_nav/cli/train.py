@@ -39,8 +39,13 @@ def main(argv=None, prog='law-nav train'):
     train_set = train_set + built           # from the corpus start heading only
     if args.mirror:
         train_set = with_mirror_images(train_set)
-    synthetic = augment.read_synthetic(args.synthetic, augment.training_maps(
-        args.protocol, args.held_out, args.seed)) if args.synthetic else []
+    try:
+        synthetic = augment.read_synthetic(args.synthetic, augment.training_maps(
+            args.protocol, args.held_out, args.seed)) if args.synthetic else []
+    except OSError as e:
+        parser.exit(1, f'{prog}: --synthetic {args.synthetic}: {e.strerror}\n')
+    except ValueError as e:   # a bad line: the message names the file and line
+        parser.exit(1, f'{prog}: --synthetic {e}\n')
     train_set += synthetic
     config = {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
               'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
