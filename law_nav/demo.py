@@ -7,7 +7,7 @@ Prints each action and the observation that answers it as they happen, then the 
 from law_nav import corpus
 from law_nav.model_files import ModelError
 from law_nav.ros.planner_client import planner_client
-from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, sim_params
+from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, sim_params, stop_all
 from law_nav_sim.interface import DEFAULT_START
 from law_nav_sim.world import CORPUS_WORLDS, load_world
 
@@ -88,5 +88,4 @@ def run(world, start, text, planner_params, timeout=STARTUP):
             client.spin_until(lambda: alive() and done(ident), 'outcome', timeout)   # all printed
             return client.outcomes[ident]
     finally:
-        for child in children:
-            child.stop()
+        stop_all(children)

@@ -4,11 +4,12 @@
 command starts the same two nodes, with the same arguments, from any law_nav install. Both run as
 separate processes with their output on this terminal, on the environment's ROS_DOMAIN_ID, so
 other terminals and programs reach them (publish on /instruction, read /outcome, RViz). Ctrl-C
-or SIGTERM stops both; if one of them exits, the other is stopped too and the status is 1.
+or SIGTERM stops both (a second one while they stop kills them); if one of them exits, the other is
+stopped too and the status is 1.
 """
 import time
 
-from law_nav.ros.processes import PLANNER, SIM, Child, sim_params
+from law_nav.ros.processes import PLANNER, SIM, Child, sim_params, stop_all
 
 POLL = 0.2   # seconds between checks that both nodes still run
 
@@ -28,5 +29,4 @@ def up(world, start, planner_params, show=print):
         show(f'{e}; stopping the other node')
         return 1
     finally:
-        for child in children:
-            child.stop()
+        stop_all(children)

@@ -3,6 +3,7 @@ import faulthandler
 import signal
 import sys
 import textwrap
+import threading
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -45,8 +46,8 @@ def run_node(make_node, prog, errors=(), args=None, about='', parameters=None):
 
     ``-h`` or ``--help`` prints the node's help (``about`` and ``parameters``, see ``node_help``)
     and returns 0 without starting anything. Ctrl-C and SIGTERM end the spin without a traceback
-    (status 0). If ``make_node`` raises one of ``errors`` (bad parameters, say), print
-    ``prog: reason`` to stderr and return 1.
+    (status 0); more of them while the node is torn down are ignored. If ``make_node`` raises one
+    of ``errors`` (bad parameters, say), print ``prog: reason`` to stderr and return 1.
     """
     if wants_help(args):
         print(node_help(prog, about, parameters() if callable(parameters) else parameters or {}))
@@ -78,7 +79,8 @@ def spin(node):
     """Run ``node``'s callbacks until its context is shut down (Ctrl-C, SIGTERM), without a traceback.
 
     Unlike ``rclpy.spin``, no wait outlasts ``WAKE`` seconds, so a shutdown that wakes nothing
-    (rclpy's signal handler, see ``WAKE``) still ends the spin.
+    (rclpy's signal handler, see ``WAKE``) still ends the spin. Once it ends, the main thread
+    ignores Ctrl-C and SIGTERM: a second one must not cut the node's teardown short with a traceback.
     """
     executor = None
     try:
@@ -92,5 +94,8 @@ def spin(node):
         if node.context.ok():
             raise
     finally:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, signal.SIG_IGN)
         if executor is not None:
             executor.shutdown(0)

@@ -1,8 +1,10 @@
 """launch/law_nav.launch.py, checked statically (the launch packages are not installable here), and
 ``law-nav up``, its runnable equivalent, over real DDS."""
 import ast
+import os
 import signal
 import subprocess
+import time
 
 import pytest
 from conftest import REPO
@@ -93,6 +95,26 @@ def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
     finally:
         if proc.poll() is None:
             proc.kill()
+        proc.wait()
+
+
+def test_a_second_ctrl_c_while_up_stops_the_nodes_prints_no_traceback():
+    """Ctrl-C twice in a terminal: SIGINT to the whole foreground group (up and both nodes), twice."""
+    proc = subprocess.Popen(UP + ['--model', str(walker())], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        with client() as c:
+            for _ in range(2):
+                os.killpg(proc.pid, signal.SIGINT)
+                time.sleep(0.05)
+            assert proc.wait(TIMEOUT) == 0
+            c.spin_until(lambda: not {'sim', 'planner'} & set(c.get_node_names()),
+                         'both nodes gone from the graph', TIMEOUT)
+        output = proc.stdout.read()
+        assert 'Traceback' not in output and 'KeyboardInterrupt' not in output, output
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
 
 

@@ -2,7 +2,8 @@
 
 Every command that starts nodes (``law-nav demo``, ``up``, ``record``, ``soak``, ``bench-planner``)
 and the tests' process runner use ``Child``: the output goes to a temporary file (or is shown), a
-child gets SIGTERM when its parent dies, and ``stop`` sends Ctrl-C, then kills it if it hangs.
+child gets SIGTERM when its parent dies, and ``stop`` sends Ctrl-C, then kills it if it hangs
+(``stop_all``: a second Ctrl-C kills at once).
 """
 import ctypes
 import os
@@ -85,6 +86,21 @@ class Child:
         self.interrupt()
         if self.log is not None:
             self.log.close()
+
+
+def stop_all(children):
+    """Stop ``children`` one after the other (``Child.stop``), in the main thread.
+
+    From now on Ctrl-C and SIGTERM kill the children still running instead of raising, so a second
+    Ctrl-C ends the wait at once, not in a traceback.
+    """
+    def kill(signum, frame):
+        for child in children:
+            child.proc.kill()   # an exited one is left alone
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, kill)
+    for child in children:
+        child.stop()
 
 
 def interrupt(signum, frame):
