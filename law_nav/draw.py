@@ -5,7 +5,8 @@ whatever the backend setting); ``save`` renders it with Agg into a PNG of ``int(
 
 - ``route_figure``: the world, halls coloured by their floor pattern and named, wall paintings drawn
   as small fish / butterfly / tower shapes on the hall sides, items as labelled dots; one panel per
-  route (gold and predicted side by side), start, end and goal marked.
+  route (gold and predicted side by side), start, end and goal marked. ``RouteSheet`` (and
+  ``save_routes``) draws many of them, a recorded bag's, on one figure with the world drawn once.
 - ``attention_figure``: Figure 3 of the paper, one heat map per sentence: the words (x) by the
   decisions (y, labelled with the action taken), the ensemble's mean attention weights.
 - ``learning_curves_figure``: training loss and validation accuracy per epoch, one column per fold,
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 from matplotlib import patheffects
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.image import imsave
 from matplotlib.path import Path as MarkerPath
 from matplotlib.ticker import MaxNLocator
 
@@ -27,6 +29,7 @@ DPI = 110
 CELL = 0.9                  # inches per SAIL cell in route pictures
 DARK_FLOORS = ('blue', 'brick', 'wood', 'grass')        # their names are written in white
 ROUTE_COLOUR, GOAL_COLOUR = '#111111', '#d4145a'
+GOAL_ZORDER = 6             # the lowest of a route's artists: the world's above it are drawn after it
 LANE = 0.15                 # cells between a hall's middle and a route along it
 
 
@@ -107,39 +110,51 @@ def draw_world(ax, world):
         spine.set_visible(False)
 
 
-def _heading_arrow(ax, pose, colour, length=0.32):
+def _heading_arrows(ax, pose, colour, length=0.32):
+    """The arrow of the pose's heading (none for an unknown one), as a list of artists."""
+    if pose[2] not in STEP:
+        return []
     dx, dy = STEP[pose[2]]
-    ax.annotate('', xy=(pose[0] + dx * length, pose[1] + dy * length), xytext=(pose[0], pose[1]),
-                arrowprops=dict(arrowstyle='-|>', color=colour, lw=2.2, mutation_scale=14), zorder=8)
+    return [ax.annotate('', xy=(pose[0] + dx * length, pose[1] + dy * length), xytext=(pose[0], pose[1]),
+                        arrowprops=dict(arrowstyle='-|>', color=colour, lw=2.2, mutation_scale=14),
+                        zorder=8)]
 
 
 def draw_route(ax, poses, colour=ROUTE_COLOUR):
-    """Draw a route: its halls with arrows in the walking direction, start and end with headings."""
+    """Draw a route: its halls with arrows in the walking direction, start and end with headings.
+
+    Return the artists drawn.
+    """
     halo = [patheffects.withStroke(linewidth=4.5, foreground='white')]
     cells = [tuple(p[:2]) for p in poses]
+    drawn = []
     for a, b in ((a, b) for a, b in zip(cells, cells[1:]) if a != b):
         dx, dy = b[0] - a[0], b[1] - a[1]
         off = (-dy * LANE, dx * LANE)     # keep to the right of the hall, so its floor name shows
-        ax.annotate('', xy=(b[0] + off[0], b[1] + off[1]), xytext=(a[0] + off[0], a[1] + off[1]), zorder=7,
-                    arrowprops=dict(arrowstyle='-|>', color=colour, lw=2.0, mutation_scale=13,
-                                    shrinkA=3, shrinkB=5, path_effects=halo))
+        drawn.append(ax.annotate('', xy=(b[0] + off[0], b[1] + off[1]), xytext=(a[0] + off[0], a[1] + off[1]),
+                                 zorder=7, arrowprops=dict(arrowstyle='-|>', color=colour, lw=2.0,
+                                                           mutation_scale=13, shrinkA=3, shrinkB=5,
+                                                           path_effects=halo)))
     start, end = poses[0], poses[-1]
-    ax.plot(*start[:2], 'o', ms=13, mfc='none', mec=colour, mew=2.2, zorder=8)
-    _heading_arrow(ax, start, colour) if start[2] in STEP else None
-    ax.text(start[0] - 0.14, start[1] + 0.16, 'start', fontsize=8, ha='right', va='top', color=colour,
-            zorder=9, bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85))
-    ax.plot(*end[:2], 's', ms=11, mfc='none', mec=colour, mew=2.2, zorder=8)
-    _heading_arrow(ax, end, colour) if end[2] in STEP else None
-    ax.text(end[0] + 0.14, end[1] + 0.16, 'end', fontsize=8, ha='left', va='top', color=colour,
-            zorder=9, bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85))
+    drawn += ax.plot(*start[:2], 'o', ms=13, mfc='none', mec=colour, mew=2.2, zorder=8)
+    drawn += _heading_arrows(ax, start, colour)
+    drawn.append(ax.text(start[0] - 0.14, start[1] + 0.16, 'start', fontsize=8, ha='right', va='top',
+                         color=colour, zorder=9,
+                         bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85)))
+    drawn += ax.plot(*end[:2], 's', ms=11, mfc='none', mec=colour, mew=2.2, zorder=8)
+    drawn += _heading_arrows(ax, end, colour)
+    drawn.append(ax.text(end[0] + 0.14, end[1] + 0.16, 'end', fontsize=8, ha='left', va='top', color=colour,
+                         zorder=9, bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85)))
+    return drawn
 
 
 def draw_goal(ax, goal):
-    """Mark the gold final cell with a ring and 'goal'."""
-    ax.plot(goal[0], goal[1], 'o', ms=22, mfc='none', mec=GOAL_COLOUR, mew=2.0, ls='none', zorder=6)
-    ax.text(goal[0] - 0.26, goal[1] - 0.2, 'goal', fontsize=8, weight='bold', color=GOAL_COLOUR,
-            ha='right', va='bottom', zorder=9,
-            bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85))
+    """Mark the gold final cell with a ring and 'goal'; return the artists drawn."""
+    return ax.plot(goal[0], goal[1], 'o', ms=22, mfc='none', mec=GOAL_COLOUR, mew=2.0, ls='none',
+                   zorder=GOAL_ZORDER) + \
+        [ax.text(goal[0] - 0.26, goal[1] - 0.2, 'goal', fontsize=8, weight='bold', color=GOAL_COLOUR,
+                 ha='right', va='bottom', zorder=9,
+                 bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.85))]
 
 
 def _wrap(text, panels):
@@ -154,30 +169,57 @@ def route_figsize(world, panels, text=''):
     return round(width, 2), round((y1 - y0 + 1.2) * CELL + 0.9 + 0.17 * lines, 2)
 
 
-def draw_routes(fig, world, panels, title='', text=''):
-    """Draw one map panel per ``Panel`` on ``fig`` (a Figure or SubFigure), ``title`` and ``text`` above."""
-    axes = fig.subplots(1, len(panels), squeeze=False)[0]
-    for ax, panel in zip(axes, panels):
+def _world_axes(fig, world, n):
+    """``n`` map axes side by side on ``fig`` (a Figure or SubFigure), ``world`` drawn on each.
+
+    The caption goes under them.
+    """
+    axes = fig.subplots(1, n, squeeze=False)[0]
+    for ax in axes:
         draw_world(ax, world)
-        if panel.goal is not None:
-            draw_goal(ax, panel.goal)
-        if panel.poses:
-            draw_route(ax, panel.poses, panel.colour)
-        ax.set_title(panel.title, fontsize=10, weight='bold')
-        if panel.moves:
-            per_line = int(fig.get_size_inches()[0] * 16 / len(panels)) if isinstance(fig, Figure) else 60
-            ax.set_xlabel('\n'.join(textwrap.wrap(panel.moves, per_line)), fontsize=7.5)
-    lines = _wrap(text, len(panels))
-    head = title + ('\n' + '\n'.join(f'"{line}' if i == 0 else line for i, line in enumerate(lines)) + '"'
-                    if lines else '')
-    if head:
-        fig.suptitle(head, fontsize=9)
     caption = ('Halls are coloured by their floor, whose name is written on each hall. Wall paintings are '
                'drawn as little fish, butterflies and towers beside their hall; labelled white dots are '
                'items, small dots empty intersections. Arrows show the route (keeping to the right of the '
                'hall) and the heading at start and end; x grows right, y grows down.')
     width = fig.get_size_inches()[0] if isinstance(fig, Figure) else fig.figure.get_size_inches()[0]
     fig.supxlabel('\n'.join(textwrap.wrap(caption, int(width * 17))), fontsize=7, color='#333333')
+    return axes
+
+
+def _moves_per_line(width, panels):
+    """Characters per line of the moves under each of ``panels`` map panels in ``width`` inches."""
+    return int(width * 16 / panels)
+
+
+def _show_routes(fig, axes, panels, title, text, suptitle=None):
+    """Each ``Panel`` on its map axes: goal, route, title and moves; ``title`` and ``text`` above.
+
+    They go into ``suptitle`` if given (the figure's title Text: it keeps the place the layout gave
+    it). Return (the route and goal artists, the text artists whose words change with the panels).
+    """
+    drawn, words = [], []
+    for ax, panel in zip(axes, panels):
+        if panel.goal is not None:
+            drawn += draw_goal(ax, panel.goal)
+        if panel.poses:
+            drawn += draw_route(ax, panel.poses, panel.colour)
+        per_line = _moves_per_line(fig.get_size_inches()[0], len(panels)) if isinstance(fig, Figure) else 60
+        words += [ax.set_title(panel.title, fontsize=10, weight='bold'),
+                  ax.set_xlabel('\n'.join(textwrap.wrap(panel.moves, per_line)), fontsize=7.5)]
+    lines = _wrap(text, len(panels))
+    head = title + ('\n' + '\n'.join(f'"{line}' if i == 0 else line for i, line in enumerate(lines)) + '"'
+                    if lines else '')
+    if suptitle is not None:
+        suptitle.set_text(head)
+        words.append(suptitle)
+    elif head:
+        words.append(fig.suptitle(head, fontsize=9))
+    return drawn, words
+
+
+def draw_routes(fig, world, panels, title='', text=''):
+    """Draw one map panel per ``Panel`` on ``fig`` (a Figure or SubFigure), ``title`` and ``text`` above."""
+    _show_routes(fig, _world_axes(fig, world, len(panels)), panels, title, text)
 
 
 def route_figure(world, panels, title='', text=''):
@@ -185,6 +227,80 @@ def route_figure(world, panels, title='', text=''):
     fig = Figure(figsize=route_figsize(world, len(panels), text), dpi=DPI, layout='constrained')
     draw_routes(fig, world, panels, title, text)
     return fig
+
+
+class RouteSheet:
+    """Many route pictures of one world, all of one size, each drawn on the world drawn once.
+
+    ``longest`` is (panels, title, text) as long as any the sheet will show (the moves of each panel
+    too): the figure is laid out once for them, then its world without routes and words is kept as
+    a background. ``save`` puts one picture's routes, goals and words on that background and
+    writes the PNG, of the size ``route_figure`` gives ``longest``.
+    """
+
+    def __init__(self, world, longest):
+        """Draw the world and lay the figure out for ``longest``."""
+        panels, title, text = longest
+        self.fig = Figure(figsize=route_figsize(world, len(panels), text), dpi=DPI, layout='constrained')
+        self.canvas = FigureCanvasAgg(self.fig)
+        self.axes = _world_axes(self.fig, world, len(panels))
+        self.above = [a for ax in self.axes for a in ax.get_children() if a.get_zorder() >= GOAL_ZORDER]
+        self.suptitle = self.fig.suptitle('', fontsize=9)
+        drawn, self.words = _show_routes(self.fig, self.axes, panels, title, text, self.suptitle)
+        self.canvas.draw()                       # lays the figure out
+        self.fig.set_layout_engine('none')       # and keeps that layout
+        for artist in drawn:
+            artist.remove()
+        for artist in self.words + self.above:   # the item labels are drawn over the routes
+            artist.set_visible(False)
+        self.canvas.draw()
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
+        for artist in self.words + self.above:
+            artist.set_visible(True)
+
+    def save(self, path, panels, title='', text=''):
+        """Write the picture of ``panels`` (as many as ``longest`` had) to ``path``; return its size."""
+        self.canvas.restore_region(self.background)
+        drawn, words = _show_routes(self.fig, self.axes, panels, title, text, self.suptitle)
+        for artist in sorted(self.above + drawn, key=lambda a: a.get_zorder()) + words:   # as draw() orders
+            self.fig.draw_artist(artist)
+        imsave(path, self.canvas.buffer_rgba(), dpi=DPI)
+        for artist in drawn:
+            artist.remove()
+        return self.canvas.get_width_height()
+
+
+def longest(world, routes):
+    """The (panels, title, text) that a ``RouteSheet`` for all of ``routes`` is laid out for.
+
+    ``routes`` are (panels, title, text), as many panels each; the result has as many lines as the
+    longest of them, line for line: its text, and the title and moves of each panel.
+    """
+    n = len(routes[0][0])
+    per_line = _moves_per_line(route_figsize(world, n)[0], n)
+    panels = [Panel(max((r[0][i].title for r in routes), key=len),
+                    moves=max((r[0][i].moves for r in routes), key=lambda m: len(textwrap.wrap(m, per_line))))
+              for i in range(n)]
+    return (panels, max((r[1] for r in routes), key=len),
+            max((r[2] for r in routes), key=lambda t: len(_wrap(t, n))))
+
+
+def save_routes(pictures):
+    """Write route pictures: ``pictures`` is [(path, (world, panels, title, text))].
+
+    One ``RouteSheet`` draws every picture of a world with as many panels, each picture on the world
+    drawn once, so a thousand take minutes, not hours. Yield each path with its (width, height) in
+    pixels as it is written.
+    """
+    groups = {}
+    for _, (world, panels, title, text) in pictures:
+        groups.setdefault((world.name, len(panels)), (world, []))[1].append((panels, title, text))
+    sheets = {}
+    for path, (world, panels, title, text) in pictures:
+        key = (world.name, len(panels))
+        if key not in sheets:
+            sheets[key] = RouteSheet(world, longest(*groups[key]))
+        yield path, sheets[key].save(path, panels, title, text)
 
 
 def attention_figsize(segments):

@@ -161,8 +161,10 @@ def _pose(d):
     return Pose(d['x'], d['y'], d['heading'])
 
 
-def bag_pictures(path, episode=None):
-    """[(episode number, Figure)] for every episode of a bag, or only the ``episode``-th (1 = first).
+def bag_routes(path, episode=None):
+    """[(episode number, (world, panels, title, text))] of a bag's episodes, for ``draw.save_routes``.
+
+    Every episode, or only the ``episode``-th (1 = first).
 
     The bag is read by ``law-nav score``'s reader; the gold route comes from the corpus when it is here.
     """
@@ -174,7 +176,7 @@ def bag_pictures(path, episode=None):
         if not 1 <= episode <= len(found):
             raise PictureError(f'{path} has episodes 1 to {len(found)}, not {episode}')
         numbers = [episode]
-    return [(n, draw.route_figure(*_episode_panels(path, found[n - 1], n, len(found)))) for n in numbers]
+    return [(n, _episode_panels(path, found[n - 1], n, len(found))) for n in numbers]
 
 
 def _episode_panels(path, ep, n, total):

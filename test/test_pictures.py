@@ -1,14 +1,12 @@
 """``law-nav draw`` and ``law-nav explain`` write PNGs of the expected size that show something."""
-import json
 import math
 
 import pytest
 from conftest import REPO, needs_corpus
+from helpers.bags import DEMO_EPISODES, write_bag
 from PIL import Image
-from rclpy.serialization import serialize_message
-from std_msgs.msg import String
 
-from law_nav import alignment, bag, beam_search, cli, corpus, draw, folds, pictures
+from law_nav import alignment, beam_search, cli, corpus, draw, folds, pictures
 from law_nav.checkpoint import load_policy
 from law_nav_sim.observation import observe
 from law_nav_sim.world import ACTIONS, Pose, load_world
@@ -73,16 +71,6 @@ def test_a_corpus_paragraph_gold_and_predicted_and_its_heat_maps(tmp_path):
     png(tmp_path / 'e.png', (max(w1, w2), h1 + h2))
 
 
-def write_bag(path, episodes):
-    writer = bag.BagWriter(path)
-    t = 1_000
-    for episode, outcome in episodes:
-        for topic, data in (('/episode', episode), ('/outcome', outcome)):
-            writer.write(topic, t, serialize_message(String(data=json.dumps(data))))
-            t += 1_000
-    writer.close()
-
-
 @needs_corpus
 def test_every_episode_of_a_bag(tmp_path, capsys):
     e, _ = folds.examples_of('single', 'l')[0]
@@ -97,7 +85,7 @@ def test_every_episode_of_a_bag(tmp_path, capsys):
     assert cli.main(['draw', '--bag', str(tmp_path / 'run'), '--out', str(tmp_path / 'all')]) == 0
     files = sorted(p.name for p in (tmp_path / 'all').iterdir())
     assert files == ['episode-0001.png', 'episode-0002.png']
-    titles = [f._suptitle.get_text() for _, f in pictures.bag_pictures(tmp_path / 'run')]
+    titles = [title for _, (_, _, title, _) in pictures.bag_routes(tmp_path / 'run')]
     assert 'success' in titles[0] and 'success' not in titles[1]
     assert cli.main(['draw', '--bag', str(tmp_path / 'run'), '--episode', '2',
                      '--out', str(tmp_path / 'two.png')]) == 0
@@ -105,6 +93,23 @@ def test_every_episode_of_a_bag(tmp_path, capsys):
     assert cli.main(['draw', '--bag', str(tmp_path / 'run'), '--episode', '3',
                      '--out', str(tmp_path / 'three.png')]) == 1
     assert 'episodes 1 to 2' in capsys.readouterr().err
+
+
+def pixels(path):
+    with Image.open(path) as image:
+        return image.convert('RGBA').tobytes()
+
+
+def test_bag_pictures_are_the_full_drawing_pixel_for_pixel(tmp_path):
+    """``draw --bag`` draws every episode on one reused figure (the world drawn once): each picture
+    equals what ``route_figure`` draws for that episode alone, nothing left from the one before."""
+    write_bag(tmp_path / 'run', DEMO_EPISODES)
+    assert cli.main(['draw', '--bag', str(tmp_path / 'run'), '--out', str(tmp_path / 'all')]) == 0
+    routes = pictures.bag_routes(tmp_path / 'run')
+    assert [len(panels) for _, (_, panels, _, _) in routes] == [1, 1]   # no gold: not a corpus id
+    for n, route in routes:
+        draw.save(draw.route_figure(*route), tmp_path / f'alone-{n}.png')
+        assert pixels(tmp_path / 'all' / f'episode-{n:04d}.png') == pixels(tmp_path / f'alone-{n}.png'), n
 
 
 @needs_corpus

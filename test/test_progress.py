@@ -9,6 +9,7 @@ import termios
 import threading
 
 from conftest import REPO, needs_corpus
+from helpers.bags import DEMO_EPISODES, write_bag
 from helpers.processes import LAW_NAV
 
 from law_nav import progress
@@ -66,3 +67,12 @@ def test_train_and_evaluate_draw_bars_on_a_terminal_only(tmp_path):
         json.loads(out)
         if args is train:
             assert err.startswith('epoch 1 loss ')   # the line per epoch stays in logs
+
+
+def test_draw_bag_draws_a_bar_of_its_pictures_on_a_terminal_only(tmp_path):
+    write_bag(tmp_path / 'run', DEMO_EPISODES)
+    args = ['draw', '--bag', str(tmp_path / 'run'), '--out', str(tmp_path / 'pictures')]
+    for terminal in (True, False):
+        status, out, err = run(args, terminal)
+        assert status == 0 and out.startswith('wrote 2 pictures'), err
+        assert ('pictures: ' in err and '%|' in err) if terminal else err == '', err

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import torch
 
-from law_nav import bag, draw, pictures
+from law_nav import bag, draw, pictures, progress
 from law_nav.model_files import ModelError
 from law_nav.options import HelpFormatter
 from law_nav_sim.world import WorldError, load_world
@@ -37,20 +37,20 @@ def main(argv=None, prog='law-nav draw'):
     out = Path(args.out)
     try:
         if args.bag:
-            figures = pictures.bag_pictures(args.bag, args.episode)
-            if len(figures) > 1 or out.suffix.lower() != '.png':
-                out.mkdir(parents=True, exist_ok=True)
-                written = [(out / f'episode-{n:04d}.png', f) for n, f in figures]
-            else:
-                written = [(out, figures[0][1])]
-        elif args.example or args.instruction:
-            written = [(out, pictures.route_picture(pictures.decode_options(args)))]
+            routes = pictures.bag_routes(args.bag, args.episode)
+            folder = len(routes) > 1 or out.suffix.lower() != '.png'
+            paths = [out / f'episode-{n:04d}.png' for n, _ in routes] if folder else [out]
+            (out if folder else out.parent).mkdir(parents=True, exist_ok=True)
+            written = list(progress.bar(draw.save_routes(list(zip(paths, (r for _, r in routes)))),
+                                        desc='pictures', total=len(paths), unit='picture'))
         else:
-            world = load_world(args.world)
-            written = [(out, draw.route_figure(world, [draw.Panel(f'world {args.world}')]))]
-        for path, fig in written:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            w, h = draw.save(fig, path)
+            if args.example or args.instruction:
+                fig = pictures.route_picture(pictures.decode_options(args))
+            else:
+                fig = draw.route_figure(load_world(args.world), [draw.Panel(f'world {args.world}')])
+            out.parent.mkdir(parents=True, exist_ok=True)
+            written = [(out, draw.save(fig, out))]
+        w, h = written[-1][1]
         print(f'wrote {len(written)} picture{"s" if len(written) != 1 else ""} ({w} x {h} px): '
               + (str(written[0][0]) if len(written) == 1 else f'{out}/episode-*.png'))
     except (pictures.PictureError, ModelError, WorldError, bag.BagError) as e:
