@@ -9,12 +9,11 @@ from law_nav.model_files import ModelError
 from law_nav.ros.planner_client import planner_client
 from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, sim_params, stop_all
 from law_nav_sim.interface import DEFAULT_START
-from law_nav_sim.world import CORPUS_WORLDS, load_world
+from law_nav_sim.world import CORPUS_WORLDS, load_world, say_pose
 
 DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
 DEMO_INSTRUCTIONS = {'en': DEMO_INSTRUCTION,   # the same route in each language a model may expect
                      'zh': '右转并往前走到帽架处。左转走到凳子处'}
-HEADING = {0: 'north', 90: 'east', 180: 'south', 270: 'west'}
 
 
 def scenario(world, start, instruction, lang='en'):
@@ -49,7 +48,7 @@ def model_lang(folder):
 
 def describe(pose):
     """'(2, 0) facing east' for a pose dict."""
-    return f'({pose["x"]}, {pose["y"]}) facing {HEADING.get(pose["heading"], pose["heading"])}'
+    return say_pose(pose['x'], pose['y'], pose['heading'])
 
 
 def show_observation(observation):

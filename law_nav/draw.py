@@ -5,8 +5,7 @@ whatever the backend setting); ``save`` renders it with Agg into a PNG of ``int(
 
 - ``route_figure``: the world, halls coloured by their floor pattern and named, wall paintings drawn
   as small fish / butterfly / tower shapes on the hall sides, items as labelled dots; one panel per
-  route (gold and predicted side by side), start, end and goal marked. ``RouteSheet`` (and
-  ``save_routes``) draws many of them, a recorded bag's, on one figure with the world drawn once.
+  route (gold and predicted side by side), start, end and goal marked.
 - ``attention_figure``: Figure 3 of the paper, one heat map per sentence: the words (x) by the
   decisions (y, labelled with the action taken), the ensemble's mean attention weights.
 - ``learning_curves_figure``: training loss and validation accuracy per epoch, one column per fold,
@@ -21,6 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.image import imsave
 from matplotlib.path import Path as MarkerPath
 from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import Affine2D, ScaledTranslation
 
 from law_nav_sim import palette
 from law_nav_sim.world import STEP
@@ -29,6 +29,7 @@ DPI = 110
 CELL = 0.9                  # inches per SAIL cell in route pictures
 DARK_FLOORS = ('blue', 'brick', 'wood', 'grass')        # their names are written in white
 ROUTE_COLOUR, GOAL_COLOUR = '#111111', '#d4145a'
+COMPASS, COMPASS_COLOUR = (22, -20), '#39424e'   # its centre, in points from the map's top right
 GOAL_ZORDER = 6             # the lowest of a route's artists: the world's above it are drawn after it
 LANE = 0.15                 # cells between a hall's middle and a route along it
 
@@ -100,6 +101,7 @@ def draw_world(ax, world):
                     bbox=dict(boxstyle='round,pad=0.12', fc='white', ec='none', alpha=0.8))
         else:
             ax.plot(x, y, 'o', ms=4, color='#444444', zorder=4)
+    draw_compass(ax)
     ax.set_xlim(x0 - 0.6, x1 + 0.6)
     ax.set_ylim(y1 + 0.6, y0 - 0.6)    # y grows downward, as in the corpus
     ax.set_aspect('equal')
@@ -108,6 +110,19 @@ def draw_world(ax, world):
     ax.tick_params(labelsize=7, length=0)
     for spine in ax.spines.values():
         spine.set_visible(False)
+
+
+def draw_compass(ax):
+    """A compass beside the map's top right corner: N up (heading 0), E right (90), S, W."""
+    points = Affine2D().scale(1 / 72) + ax.figure.dpi_scale_trans + ScaledTranslation(1, 1, ax.transAxes)
+    (cx, cy), arm, letter = COMPASS, 7, 13   # points: from the corner, the arms, the letters
+    for (dx, dy), name in zip(((0, 1), (1, 0), (0, -1), (-1, 0)), 'NESW'):
+        north = name == 'N'
+        ax.plot([cx, cx + dx * arm], [cy, cy + dy * arm], transform=points, clip_on=False,
+                color=COMPASS_COLOUR, lw=2.2 if north else 1.0, solid_capstyle='butt')
+        ax.text(cx + dx * letter, cy + dy * letter, name, transform=points, clip_on=False, ha='center',
+                va='center', fontsize=7.5 if north else 6.5, weight='bold' if north else 'normal',
+                color=COMPASS_COLOUR)
 
 
 def _heading_arrows(ax, pose, colour, length=0.32):
@@ -180,7 +195,7 @@ def _world_axes(fig, world, n):
     caption = ('Halls are coloured by their floor, whose name is written on each hall. Wall paintings are '
                'drawn as little fish, butterflies and towers beside their hall; labelled white dots are '
                'items, small dots empty intersections. Arrows show the route (keeping to the right of the '
-               'hall) and the heading at start and end; x grows right, y grows down.')
+               'hall) and the heading at start and end; x grows right, y grows down, north is up.')
     width = fig.get_size_inches()[0] if isinstance(fig, Figure) else fig.figure.get_size_inches()[0]
     fig.supxlabel('\n'.join(textwrap.wrap(caption, int(width * 17))), fontsize=7, color='#333333')
     return axes
@@ -307,7 +322,7 @@ def attention_figsize(segments):
     """The (width, height) in inches of ``attention_figure(segments)``."""
     shown = [s for s in segments if s.attention is not None and s.decisions]
     width = max(6.0, 2.4 + 0.36 * max((len(s.words) for s in shown), default=1))
-    return round(width, 2), round(0.7 + sum(0.24 * len(s.decisions) + 1.25 for s in shown), 2)
+    return round(width, 2), round(1.25 + sum(0.24 * len(s.decisions) + 1.25 for s in shown), 2)
 
 
 def draw_attention(fig, segments, title=''):
@@ -330,7 +345,9 @@ def draw_attention(fig, segments, title=''):
         ax.tick_params(length=0)
         ax.set_title(f'sentence {i + 1}: which words the model attends to at each decision', fontsize=8.5,
                      loc='left')
-    fig.colorbar(image, ax=list(axes), shrink=0.6, label='attention weight (mean over the ensemble)')
+    bar = fig.colorbar(image, ax=list(axes), location='bottom', shrink=0.6, aspect=40)   # under them: the
+    bar.set_label('attention weight (mean over the ensemble)', fontsize=8)     # label has the width it needs
+    bar.ax.tick_params(labelsize=7)
     if title:
         fig.suptitle(title, fontsize=9)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from law_nav import ablations, alignment, corpus, draw, folds, metrics, score
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
-from law_nav_sim.world import Pose, WorldError, load_world
+from law_nav_sim.world import Pose, WorldError, load_world, say_pose
 
 CATEGORIES = ('success', 'near miss', 'failure')
 EXAMPLE_MODELS = 'models/vdev'         # held-out folds: every map decoded by models that never saw it
@@ -108,7 +108,7 @@ def decode_instruction(models, world_name, start, text, decode='beam', beam=10):
     segments = alignment.route(policy, world, pose, sentences, decode, beam)
     poses = alignment.poses_of(segments)
     title = f'{len(sentences)} sentence{"s" if len(sentences) != 1 else ""} on world {world_name} from ' \
-            f'({pose.x}, {pose.y}) facing {pose.heading}'
+            f'{say_pose(*pose)}'
     return Decoded(world, [draw.Panel(f'predicted route ({label(decode, beam)})', poses,
                                       moves=segment_moves(segments))], segments, title, text)
 

@@ -21,6 +21,7 @@ CORPUS_WORLDS = {'grid': 'map-grid.xml', 'jelly': 'map-jelly.xml', 'l': 'map-l.x
 DEMO_WORLD = Path(__file__).with_name('worlds') / 'demo.xml'
 
 
+COMPASS = {0: 'north', 90: 'east', 180: 'south', 270: 'west'}   # headings as every output says them
 MIRROR = '-mirror'          # name suffix of a mirrored world
 
 
@@ -30,6 +31,11 @@ class Pose(NamedTuple):
     x: int
     y: int
     heading: int
+
+
+def say_pose(x, y, heading):
+    """'(2, 0) facing east' (a heading that is not one of the four, such as -1, as its number)."""
+    return f'({x}, {y}) facing {COMPASS.get(heading, heading)}'
 
 
 def mirror_pose(pose):

@@ -1,6 +1,7 @@
 """``law-nav draw`` and ``law-nav explain`` write PNGs of the expected size that show something."""
 import math
 
+import matplotlib.text
 import pytest
 from conftest import REPO, needs_corpus
 from helpers.bags import DEMO_EPISODES, write_bag
@@ -110,6 +111,30 @@ def test_bag_pictures_are_the_full_drawing_pixel_for_pixel(tmp_path):
     for n, route in routes:
         draw.save(draw.route_figure(*route), tmp_path / f'alone-{n}.png')
         assert pixels(tmp_path / 'all' / f'episode-{n:04d}.png') == pixels(tmp_path / f'alone-{n}.png'), n
+
+
+def drawn_inside(fig, texts):
+    """Whether every one of ``texts`` (Text artists of ``fig``, drawn) lies wholly inside the figure."""
+    renderer = fig.canvas.get_renderer()
+    return all(fig.bbox.contains(*box.min) and fig.bbox.contains(*box.max)
+               for box in (t.get_window_extent(renderer) for t in texts))
+
+
+def texts_of(fig, words):
+    return [t for t in fig.findobj(matplotlib.text.Text) if t.get_text() in words]
+
+
+def test_explain_and_world_pictures_show_a_compass_the_whole_colour_bar_label_and_headings_in_words(tmp_path):
+    d = pictures.decode_instruction(DEFAULT, 'demo', (0, 0, 180), 'go forward')   # one short heat map
+    assert d.title == '1 sentence on world demo from (0, 0) facing south'
+    explained = pictures.explain_picture(d)
+    world = draw.route_figure(load_world('demo'), [draw.Panel('world demo')])
+    for name, fig in (('explain', explained), ('world', world)):
+        draw.save(fig, tmp_path / f'{name}.png')
+        compass = texts_of(fig, ('N', 'E', 'S', 'W'))
+        assert sorted(t.get_text() for t in compass) == ['E', 'N', 'S', 'W'] and drawn_inside(fig, compass)
+    [label] = texts_of(explained, ('attention weight (mean over the ensemble)',))
+    assert drawn_inside(explained, [label])
 
 
 @needs_corpus
