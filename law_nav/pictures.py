@@ -11,7 +11,7 @@ from pathlib import Path
 from law_nav import ablations, alignment, corpus, draw, folds, metrics, score
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
-from law_nav_sim.world import Pose, WorldError, load_world
+from law_nav_sim.world import Pose, WorldError, load_world, say_pose
 
 CATEGORIES = ('success', 'near miss', 'failure')
 EXAMPLE_MODELS = 'models/vdev'         # held-out folds: every map decoded by models that never saw it
@@ -108,7 +108,7 @@ def decode_instruction(models, world_name, start, text, decode='beam', beam=10):
     segments = alignment.route(policy, world, pose, sentences, decode, beam)
     poses = alignment.poses_of(segments)
     title = f'{len(sentences)} sentence{"s" if len(sentences) != 1 else ""} on world {world_name} from ' \
-            f'({pose.x}, {pose.y}) facing {pose.heading}'
+            f'{say_pose(*pose)}'
     return Decoded(world, [draw.Panel(f'predicted route ({label(decode, beam)})', poses,
                                       moves=segment_moves(segments))], segments, title, text)
 
@@ -161,8 +161,10 @@ def _pose(d):
     return Pose(d['x'], d['y'], d['heading'])
 
 
-def bag_pictures(path, episode=None):
-    """[(episode number, Figure)] for every episode of a bag, or only the ``episode``-th (1 = first).
+def bag_routes(path, episode=None):
+    """[(episode number, (world, panels, title, text))] of a bag's episodes, for ``draw.save_routes``.
+
+    Every episode, or only the ``episode``-th (1 = first).
 
     The bag is read by ``law-nav score``'s reader; the gold route comes from the corpus when it is here.
     """
@@ -174,7 +176,7 @@ def bag_pictures(path, episode=None):
         if not 1 <= episode <= len(found):
             raise PictureError(f'{path} has episodes 1 to {len(found)}, not {episode}')
         numbers = [episode]
-    return [(n, draw.route_figure(*_episode_panels(path, found[n - 1], n, len(found)))) for n in numbers]
+    return [(n, _episode_panels(path, found[n - 1], n, len(found))) for n in numbers]
 
 
 def _episode_panels(path, ep, n, total):

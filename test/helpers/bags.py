@@ -1,4 +1,5 @@
-"""Small bags written by hand: /episode and /outcome messages as ``law-nav record`` writes them.
+"""Small bags written by hand: /episode and /outcome messages as ``law-nav record`` writes them, for
+the readers of recorded runs (``law-nav score``, ``law-nav draw --bag``).
 
 Scoring looks each example up in the corpus by id, so the episodes use real corpus ids with
 made-up routes on the demo world (``msg_docs/episode.md``, ``msg_docs/outcome.md``).
@@ -44,3 +45,31 @@ def runs(path, *episodes):
     for e, out in episodes:
         messages += [('/episode', e)] + ([('/outcome', out)] if out is not None else [])
     return write_bag(path, messages)
+
+def write_episodes(path, episodes):
+    """A bag of ``episodes``: [(the /episode dict, its /outcome dict)], one message each in turn."""
+    writer = bag.BagWriter(path)
+    t = 1_000
+    for episode, outcome in episodes:
+        for topic, data in (('/episode', episode), ('/outcome', outcome)):
+            writer.write(topic, t, serialize_message(String(data=json.dumps(data))))
+            t += 1_000
+    writer.close()
+
+
+def pose(x, y, heading):
+    return {'x': x, 'y': y, 'heading': heading}
+
+
+# Two recorded demo-world episodes (no corpus needed): texts and moves of one line each.
+DEMO_EPISODES = [
+    ({'id': 'mine-1', 'task': 'single', 'map': 'demo', 'start': pose(0, 0, 90), 'goal': pose(3, 0, 90),
+      'sentences': ['go forward to the wall'], 'instruction_id': 'mine-1@0'},
+     {'id': 'mine-1@0', 'status': 'stopped', 'actions': ['forward'] * 3 + ['stop'],
+      'poses': [pose(x, 0, 90) for x in range(4)], 'final_pose': pose(3, 0, 90)}),
+    ({'id': 'mine-2', 'task': 'single', 'map': 'demo', 'start': pose(0, 0, 90), 'goal': pose(1, 1, 180),
+      'sentences': ['walk to the chair'], 'instruction_id': 'mine-2@1'},
+     {'id': 'mine-2@1', 'status': 'max_steps', 'actions': ['forward', 'right', 'forward'],
+      'poses': [pose(0, 0, 90), pose(1, 0, 90), pose(1, 0, 180), pose(1, 1, 180)],
+      'final_pose': pose(1, 1, 180)}),
+]
