@@ -3,7 +3,7 @@ import json
 
 import torch
 
-from law_nav import train, train_command
+from law_nav import augment, train, train_command
 from law_nav.options import parse_fold_args
 from law_nav.weights import MAX_SIZE
 
@@ -18,6 +18,14 @@ def main(argv=None, prog='law-nav train'):
         parser.error('--held-out all: the default protocol holds no map out')
     if args.synthetic and (args.held_out == 'all' or args.seeds):
         parser.error('--synthetic belongs to one fold: not with --held-out all or --seeds')
+    if args.synthetic:   # a file that cannot be read is one line, before any training starts
+        try:
+            augment.read_synthetic(args.synthetic, augment.training_maps(args.protocol, args.held_out,
+                                                                         args.seed))
+        except OSError as e:
+            parser.exit(1, f'{prog}: --synthetic {args.synthetic}: {e.strerror}\n')
+        except ValueError as e:   # a bad line: the message names the file and line
+            parser.exit(1, f'{prog}: --synthetic {e}\n')
     torch.set_num_threads(args.threads)
     shown = ('protocol', 'held_out', 'lang', 'train', 'validation', 'train_seconds')
     for record in train_command.run(args).values():
