@@ -1,4 +1,6 @@
 """``law-nav grid``: jobs as Ray tasks on a local Ray; a killed worker's job runs again, a done job never."""
+import contextlib
+import io
 import json
 import os
 import signal
@@ -34,8 +36,8 @@ def test_every_job_size_lays_the_folds_out_alike():
         assert sum(j.verb == 'train-speaker' for j in jobs) == 6
 
 
-def kill_worker_when(path, cwd, found):
-    """Kill (SIGKILL) the Ray worker whose job runs in ``cwd`` once ``path`` exists: the job is under way."""
+def kill_worker_when(path, cwd, out, found):
+    """Kill (SIGKILL) the Ray worker of the train job ``--out out`` (run in ``cwd``) once ``path`` exists."""
     deadline = time.time() + 300
     while time.time() < deadline and not found:
         if path.exists():
@@ -47,7 +49,8 @@ def kill_worker_when(path, cwd, found):
                     worker = Path(f'/proc/{parent}/cmdline').read_bytes()
                 except OSError:
                     continue
-                if b'law_nav.cli' in words and b'train' in words and here == str(cwd) and b'ray' in worker:
+                if b'law_nav.cli' in words and b'train' in words and out.encode() in words and \
+                        here == str(cwd) and b'ray' in worker:
                     os.kill(int(parent), signal.SIGKILL)
                     found.append(int(parent))
                     return
@@ -55,10 +58,11 @@ def kill_worker_when(path, cwd, found):
 
 
 @needs_corpus
-def test_a_tiny_grid_survives_a_killed_worker_and_never_reruns_a_done_job(tmp_path, capsys):
+def test_a_tiny_grid_survives_a_killed_worker_and_never_reruns_a_done_job(tmp_path):
     jobs = grid_jobs(('full', 'no-aligner'), train=TINY, decodes=('greedy',), limit=8)
     killed = []
-    killer = threading.Thread(target=kill_worker_when, args=(tmp_path / 'full' / 'l', tmp_path, killed))
+    killer = threading.Thread(target=kill_worker_when,
+                              args=(tmp_path / 'full' / 'l', tmp_path, 'full', killed))
     killer.start()
     statuses = run_grid(jobs, tmp_path, cpus=2)
     killer.join()
@@ -78,7 +82,9 @@ def test_a_tiny_grid_survives_a_killed_worker_and_never_reruns_a_done_job(tmp_pa
         'none'
     files = {p: p.stat().st_mtime_ns for p in tmp_path.rglob('*') if p.is_file()}
     # run again, through the command line: every job is done, nothing runs (Ray is not even started)
-    assert cli.main(['grid', '--out', str(tmp_path), '--recipes', 'full,no-aligner', '--evaluate', 'greedy',
-                     '--limit', '8', '--', *TINY]) == 0
-    assert json.loads(capsys.readouterr().out) == statuses
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):         # (Ray replaced sys.stdout, which capsys had)
+        assert cli.main(['grid', '--out', str(tmp_path), '--recipes', 'full,no-aligner', '--evaluate',
+                         'greedy', '--limit', '8', '--', *TINY]) == 0
+    assert json.loads(printed.getvalue()) == statuses
     assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob('*') if p.is_file()} == files
