@@ -25,7 +25,6 @@ from law_nav.checkpoint import load_member, load_policy
 from law_nav.model import LAW
 from law_nav.policy import Policy
 from law_nav.train import Fold, Group
-from law_nav.train_command import fold_examples, model_config
 from law_nav_sim.observation import observe
 
 
@@ -59,8 +58,9 @@ def recipe_group(maps, members, seed=0, **switches):
     Every run is at the start of its first epoch; ``switches`` go to ``Group`` (fused, stepwise).
     """
     args = train.options().parse_args(['--out', '-', '--seed', str(seed)])
-    runs = [Fold(*fold_examples(args, name, seed)[:2], seed, members, name=name) for name in maps]
-    group = Group(runs, model_config(args), args.lr, args.weight_decay, **switches)
+    runs = [Fold(*folds.fold_sets('vdev', name, seed, mirror=args.mirror), seed, members, name=name)
+            for name in maps]
+    group = Group(runs, train.model_config(args), args.lr, args.weight_decay, **switches)
     for r in group.runs:
         r.next_epoch(args.batch)
     return group, args

@@ -266,6 +266,14 @@ def starts_of(runs):
     return out
 
 
+def model_config(args):
+    """The model options of ``law-nav train``'s ``args`` (``model.Config`` less the vocabulary)."""
+    return {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
+            'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
+            'head': args.head, 'words': args.words,
+            'buckets': args.buckets if args.words == 'chargram' else 0}
+
+
 def options(prog='law-nav train'):
     """The command line parser of ``law-nav train`` (``law-nav report`` writes commands with it)."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,

@@ -18,7 +18,7 @@ from law_nav.folds import (
     with_start_headings,
     without_copies_of,
 )
-from law_nav.train import Fold, train_folds
+from law_nav.train import Fold, model_config, train_folds
 
 
 def members_of(folder, first, last):
@@ -61,14 +61,6 @@ def fold_folders(args):
     out = Path(args.out)
     return {(name, seed): out / (f'seed-{seed}' if args.seeds else '') /
             (name if args.held_out == 'all' else '') for seed in args.seeds or (args.seed,) for name in maps}
-
-
-def model_config(args):
-    """The model options of ``law-nav train``'s ``args`` (``model.Config`` less the vocabulary)."""
-    return {'emb': args.emb, 'hidden': args.hidden, 'dropout': args.dropout,
-            'aligner': args.aligner, 'encoder': args.encoder, 'init': args.init,
-            'head': args.head, 'words': args.words,
-            'buckets': args.buckets if args.words == 'chargram' else 0}
 
 
 def run(args):
