@@ -23,7 +23,6 @@ Recipe choices are made there, never on the test maps; ``per_map`` is then keyed
 models were trained on (stored in their files). Asking for another language is an error.
 Scoring is ``law_nav.metrics`` (shared with ``law-nav score``).
 """
-import argparse
 import json
 import time
 from dataclasses import replace
@@ -204,17 +203,3 @@ def member_accuracies(models, maps=MAPS, limit=None):
         rows = greedy.greedy_rows(policy.model, table, data)
         correct, n = correct + (rows == data.goal).sum(1), n + len(data)
     return (correct / n).tolist()
-
-
-def weight(text):
-    """Parse --speaker-weight: a number in [0, 1], 'auto' or 'sweep'."""
-    if text in ('auto', 'sweep'):
-        return text
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], 'auto' or 'sweep', not {text!r}") \
-            from None
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError(f'expected a number in [0, 1], not {value}')
-    return value

@@ -44,3 +44,17 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
         if 'default' in text or action.required or any(action.default is v for v in NOT_SHOWN):
             return text
         return f'{text} (default: %(default)s)'
+
+
+def weight(text):
+    """Parse --speaker-weight: a number in [0, 1], 'auto' or 'sweep'."""
+    if text in ('auto', 'sweep'):
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], 'auto' or 'sweep', not {text!r}") \
+            from None
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f'expected a number in [0, 1], not {value}')
+    return value

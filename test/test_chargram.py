@@ -190,7 +190,7 @@ def test_the_planner_reads_misspellings_with_a_chargram_model(chargram, decode):
         sent.append(action)
         planner.observe(sim.act(action)[0])
 
-    planner = Planner(policy, Settings(decode=decode, beam_width=2), act, outcomes.put)
+    planner = Planner(policy, Settings(decode=decode, beam_width=2, reorient='off'), act, outcomes.put)
     try:
         text, start = 'go forwrd to the end of the halway', (0, 0, 90)
         planner.observe(sim.reset('demo', list(start)))

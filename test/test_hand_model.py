@@ -137,7 +137,7 @@ class Loop:
 
 @pytest.mark.parametrize('decode', ['greedy', 'beam'])
 def test_the_planner_takes_the_hand_worked_decisions(policy, decode):
-    loop = Loop(policy, decode=decode, beam_width=2 if decode == 'beam' else 10)
+    loop = Loop(policy, decode=decode, beam_width=2 if decode == 'beam' else 10, reorient='off')
     expected = GREEDY if decode == 'greedy' else BEAM2
     for (text, start), (actions, *_) in expected.items():
         out = loop.run(start, text)

@@ -6,7 +6,6 @@ import os
 from law_nav import demo as library
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS, describe, model_lang, run, scenario
 from law_nav.options import HelpFormatter
-from law_nav.planner.settings import DECODERS, Settings
 from law_nav.ros.processes import interrupt_on_signals, isolate
 from law_nav_sim.world import WorldError
 
@@ -23,7 +22,7 @@ def main(argv=None, prog='law-nav demo'):
     parser.add_argument('--model', help='model folder (default: the shipped models/default); with a '
                                         'Mandarin model (law-nav train --lang zh) the default '
                                         f'instruction is "{DEMO_INSTRUCTIONS["zh"]}"')
-    parser.add_argument('--decode', choices=DECODERS, default=Settings.decode, help='planner decoding')
+    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='planner decoding')
     parser.add_argument('--json', action='store_true',
                         help='print the outcome as one JSON object on the last line')
     args = parser.parse_args(argv)

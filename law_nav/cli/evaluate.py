@@ -8,10 +8,10 @@ import torch
 from law_nav import corpus, rerank
 from law_nav import evaluate as library
 from law_nav.corpus import MAPS
-from law_nav.evaluate import SPLITS, check_split, evaluate, weight
+from law_nav.evaluate import SPLITS, check_split, evaluate
 from law_nav.folds import HEADINGS, REORIENTS, SEGMENTATIONS, STARTS
 from law_nav.model_files import ModelError
-from law_nav.options import HelpFormatter, models_and_task
+from law_nav.options import HelpFormatter, models_and_task, weight
 from law_nav_sim.world import WorldError
 
 

@@ -5,10 +5,9 @@ import sys
 from law_nav import corpus
 from law_nav import record as library
 from law_nav.bag import BagError
-from law_nav.evaluate import weight
 from law_nav.folds import REORIENTS
 from law_nav.model_files import ModelError
-from law_nav.options import HelpFormatter, models_and_task
+from law_nav.options import HelpFormatter, models_and_task, weight
 from law_nav.record import record
 from law_nav_sim.world import WorldError
 

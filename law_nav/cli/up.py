@@ -5,7 +5,6 @@ import sys
 
 from law_nav import up as library
 from law_nav.options import HelpFormatter
-from law_nav.planner.settings import DECODERS, Settings
 from law_nav.ros.processes import interrupt_on_signals
 from law_nav.up import up
 from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
@@ -20,7 +19,8 @@ def main(argv=None, prog='law-nav up'):
                         default=DEFAULT_START, help='start pose of the sim')
     parser.add_argument('--model', default='',
                         help="planner model folder (default: '', the installed models/default)")
-    parser.add_argument('--decode', choices=DECODERS, default=Settings.decode, help='planner decoding')
+    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy',
+                        help='planner decoding')
     parser.add_argument('--autostart', action=argparse.BooleanOptionalAction, default=True,
                         help='configure and activate the planner at start-up (lifecycle)')
     args = parser.parse_args(argv)
