@@ -69,7 +69,7 @@ def test_law_nav_up_takes_the_launch_arguments():
     help_text = subprocess.run(UP + ['--help'], capture_output=True, text=True, timeout=60,
                                cwd=REPO).stdout
     assert all(f'--{name}' in help_text for name in arguments)
-    assert up.__doc__.split('\n')[0] in help_text
+    assert up.__doc__.split('\n')[0].replace('``', '') in help_text   # --help shows no reST back-ticks
 
 
 def ignoring_ctrl_c():
