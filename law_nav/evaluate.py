@@ -27,7 +27,7 @@ import json
 import time
 from dataclasses import replace
 
-from law_nav import corpus, decoding, greedy, metrics, progress, rerank, speaker
+from law_nav import corpus, decoding, folds, greedy, metrics, progress, rerank, speaker
 from law_nav.batch import Data, Table
 from law_nav.checkpoint import load_policy
 from law_nav.corpus import MAPS
@@ -58,15 +58,27 @@ def decode_all(policy, examples, decode='greedy', beam=10, done=None, reorient=N
     return greedy.decode(policy, examples, done=done)
 
 
+def sweep(all_scored, goals, task='single', weights=rerank.WEIGHTS, norms=rerank.NORMS):
+    """Accuracy (``metrics.success`` of ``task``) at every (norm, weight): {norm: {weight: accuracy}}.
+
+    Also return the best (weight, norm): the highest accuracy, the smallest weight (then 'sum') of equals.
+    """
+    table = {n: {w: sum(metrics.success(task, g, poses[-1])
+                        for (_, poses), g in zip(rerank.chosen(all_scored, w, n), goals)) / len(goals)
+                 for w in weights} for n in norms}
+    best = max(((table[n][w], -w, -i) for i, n in enumerate(norms) for w in weights))
+    return table, (-best[1], norms[-best[2]])
+
+
 def validation_sweep(policy, spoken, task='single', beam=10, done=None, reorient='off'):
     """``rerank.sweep`` on the validation instructions of the follower's fold: (table, (weight, norm), n).
 
     ``reorient`` as the test run's (``folds.reorient_flags``).
     """
-    valid = rerank.validation(policy.meta, task)
+    valid = folds.validation(policy.meta, task)
     todo = [(corpus.world(e.map), e.start, words) for e, words in valid]
     scored = decoding.scored_beams(policy, spoken, todo, beam, done, reorient_flags(valid, reorient))
-    return (*rerank.sweep(scored, [e.goal for e, _ in valid], task), len(valid))
+    return (*sweep(scored, [e.goal for e, _ in valid], task), len(valid))
 
 
 def speaker_choice(policy, folder, task, beam, weight, norm='sum', reorient='off', save=None):
@@ -99,7 +111,7 @@ def reranked(policy, reranker, task, examples, goals, beam, done, flags=None):
     reorientation flag per example.
     """
     scored = decoding.scored_beams(policy, (reranker.model, reranker.vocab), examples, beam, done, flags)
-    beam_only = rerank.sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
+    beam_only = sweep(scored, goals, task, (0.0,), ('sum',))[0]['sum'][0.0]
     return [(h.actions, h.poses) for h in decoding.chosen(scored, examples, reranker)], beam_only
 
 
@@ -162,7 +174,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
         if split == 'validation':
             examples = [(replace(e, start=corpus.with_start_heading(e, heading).start) if task == 'multi'
                          else corpus.with_start_heading(e, heading), words)
-                        for e, words in rerank.validation(policy.meta, task)[:limit]]
+                        for e, words in folds.validation(policy.meta, task)[:limit]]
         else:
             examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)

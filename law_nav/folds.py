@@ -16,7 +16,7 @@ import random
 from dataclasses import replace
 
 from law_nav import corpus
-from law_nav.model_files import model_folder
+from law_nav.model_files import ModelError, model_folder
 
 PROTOCOLS = ('vdev', 'vtest', 'default')
 STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
@@ -162,3 +162,23 @@ def fold_folder(models, name, files='member-*.pt'):
     """The model folder that decodes map ``name`` (``models`` as ``checkpoint.model_folder`` finds it)."""
     models = model_folder(models)
     return models if not models.is_dir() or any(models.glob(files)) else models / name
+
+
+def validation(meta, task='single'):
+    """The validation instructions of the fold a follower was trained on (its ``meta``).
+
+    Single: the fold's validation sentences minus copies of training sentences. Multi: the paragraphs
+    of the validation split, from their own first pose (strict), in the corpus's sentences. Each is
+    (corpus example, sentences).
+    """
+    if meta.get('protocol') not in ('vdev', 'default'):
+        raise ModelError(f'validation instructions need a follower trained with a validation split '
+                         f'(protocol vdev or default), not {meta.get("protocol")!r}')
+    fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
+    lang = meta.get('lang', 'en')
+    if task == 'single':
+        return [(e, [e.tokens]) for e in fold_sets(*fold, lang)[1]]
+    held = {paragraph_of(e) for e in fold_data(*fold, lang=lang)[1]}
+    sentences = corpus.by_id('single', lang)
+    return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
+            if p.id in held and p.sentence_ids]

@@ -4,8 +4,9 @@ The follower's beam (``beam_search.finals``) keeps K final routes per instructio
 log-probabilities f; the speaker (``law_nav.speaker``) gives s = log P(words | route) of each (for a
 paragraph, the sum over its sentences, each on the part of the route the beam followed it on). The
 chosen route maximises (1 - w) f + w s, with s divided by the number of words (and end tokens) for
-``norm='word'``. At w = 0 the choice is the beam's own. ``sweep`` scores every (w, norm) on the
-validation sentences or paragraphs of the follower's own fold (``validation``), never its test map.
+``norm='word'``. At w = 0 the choice is the beam's own. ``evaluate.sweep`` scores every (w, norm) on
+the validation sentences or paragraphs of the follower's own fold (``folds.validation``), never its
+test map.
 The beams are decoded and scored by ``decoding.scored_beams`` (this module holds the choice only).
 
 The (weight, norm) chosen there is stored beside the speaker (``WEIGHT_FILE`` in its fold folder),
@@ -17,7 +18,6 @@ import json
 from pathlib import Path
 from typing import NamedTuple
 
-from law_nav import corpus, folds, metrics
 from law_nav.model_files import ModelError
 
 WEIGHTS = tuple(round(0.1 * i, 1) for i in range(10))
@@ -75,38 +75,6 @@ def chosen(all_scored, weight, norm='sum'):
     """The (actions, poses) chosen for each instruction."""
     return [(s.hypotheses[i].actions, s.hypotheses[i].poses)
             for s in all_scored for i in [choose(s, weight, norm)]]
-
-
-def sweep(all_scored, goals, task='single', weights=WEIGHTS, norms=NORMS):
-    """Accuracy (``metrics.success`` of ``task``) at every (norm, weight): {norm: {weight: accuracy}}.
-
-    Also return the best (weight, norm): the highest accuracy, the smallest weight (then 'sum') of equals.
-    """
-    table = {n: {w: sum(metrics.success(task, g, poses[-1])
-                        for (_, poses), g in zip(chosen(all_scored, w, n), goals)) / len(goals)
-                 for w in weights} for n in norms}
-    best = max(((table[n][w], -w, -i) for i, n in enumerate(norms) for w in weights))
-    return table, (-best[1], norms[-best[2]])
-
-
-def validation(meta, task='single'):
-    """The validation instructions of the fold a follower was trained on (its ``meta``).
-
-    Single: the fold's validation sentences minus copies of training sentences. Multi: the paragraphs
-    of the validation split, from their own first pose (strict), in the corpus's sentences. Each is
-    (corpus example, sentences).
-    """
-    if meta.get('protocol') not in ('vdev', 'default'):
-        raise ModelError(f'validation instructions need a follower trained with a validation split '
-                         f'(protocol vdev or default), not {meta.get("protocol")!r}')
-    fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
-    lang = meta.get('lang', 'en')
-    if task == 'single':
-        return [(e, [e.tokens]) for e in folds.fold_sets(*fold, lang)[1]]
-    held = {folds.paragraph_of(e) for e in folds.fold_data(*fold, lang=lang)[1]}
-    sentences = corpus.by_id('single', lang)
-    return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
-            if p.id in held and p.sentence_ids]
 
 
 def same_fold(follower_meta, speaker_meta):

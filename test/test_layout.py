@@ -10,8 +10,10 @@ PACKAGES = ('law_nav', 'law_nav_sim')
 # #10: it was 13 when verbs imported verbs). At 7 a verb sits on a library module that sits on
 # evaluate, train or the planner's worker, e.g. cli.report -> report.measure -> train -> greedy ->
 # pose_table -> law_nav_sim.observation -> law_nav_sim.world: a new import on such a path must go
-# down, not up.
-MAX_DEPTH = 7
+# down, not up. 8 since the one decoder (law_nav.decoding, 2026-12-20) sits between evaluate or the
+# planner's worker and the speaker: cli.report -> report.measure -> evaluate -> decoding -> speaker
+# -> model -> features -> law_nav_sim.world.
+MAX_DEPTH = 8
 
 
 def modules(root=REPO):

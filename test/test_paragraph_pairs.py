@@ -6,7 +6,7 @@ import pytest
 from conftest import needs_corpus
 from helpers.routes import end_of
 
-from law_nav import checkpoint, cli, corpus, folds, rerank
+from law_nav import checkpoint, cli, corpus, folds
 
 
 @needs_corpus
@@ -96,7 +96,7 @@ def test_evaluate_scores_the_validation_split_of_each_fold(tmp_path, capsys):
         for fold in ('jelly', 'l'):
             train, valid = folds.fold_data('vdev', fold, 0)
             valid_ids, train_ids = {e.id for e in valid}, {e.id for e in train}
-            expected = rerank.validation(checkpoint.load_policy(tmp_path / fold).meta, task)[:6]
+            expected = folds.validation(checkpoint.load_policy(tmp_path / fold).meta, task)[:6]
             mine = [r for r in rows if r['fold'] == fold]
             assert [r['id'] for r in mine] == [e.id for e, _ in expected]
             for r, (e, words) in zip(mine, expected):
@@ -114,7 +114,7 @@ def test_evaluate_scores_the_validation_split_of_each_fold(tmp_path, capsys):
                          'validation', '--start-heading', 'h+180', '--limit', '20',
                          '--predictions', str(predictions), '--json']) == 0
         assert json.loads(capsys.readouterr().out)['heading'] == 'h+180'
-        valid = rerank.validation(checkpoint.load_policy(tmp_path / 'l').meta, task)[:20]
+        valid = folds.validation(checkpoint.load_policy(tmp_path / 'l').meta, task)[:20]
         turned = [corpus.with_start_heading(e, 'h+180') for e, _ in valid]
         assert sum(t.start != e.start for t, (e, _) in zip(turned, valid)) >= 2
         for r, t in zip([json.loads(line) for line in open(predictions)], turned, strict=True):

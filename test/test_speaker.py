@@ -139,7 +139,7 @@ def test_the_weight_sweep_scores_the_folds_validation_sentences_never_the_test_m
     report = evaluate.evaluate(str(follower), 'single', 'beam', 3, ('l',), 10, speakers=str(spoken),
                                speaker_weight='sweep')
     choice = report['speaker']['maps']['l']
-    valid = [e for e, _ in rerank.validation(load_policy(follower).meta)]
+    valid = [e for e, _ in folds.validation(load_policy(follower).meta)]
     assert choice['validation_n'] == len(valid) > 0 and {e.map for e in valid} <= {'grid', 'jelly'}
     assert set(choice['validation']) == set(rerank.NORMS)
     assert all(list(t) == list(rerank.WEIGHTS) for t in choice['validation'].values())
@@ -215,7 +215,7 @@ def test_multi_reranking_scores_each_sentence_on_its_part_and_weight_zero_is_the
 @needs_corpus
 def test_multi_validation_is_the_folds_validation_paragraphs(trained):
     meta = load_policy(trained[0]).meta
-    valid = rerank.validation(meta, 'multi')
+    valid = folds.validation(meta, 'multi')
     held = {e.id.split('-')[0] for e in folds.fold_data('vdev', 'l', 0)[1]}
     assert valid and {p.id for p, _ in valid} <= held and {p.map for p, _ in valid} <= {'grid', 'jelly'}
     for p, words in valid:
