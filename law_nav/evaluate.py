@@ -16,7 +16,7 @@ h - 90 for the first known heading h (the corpus convention) or at h, h + 90, h 
 the four headings, the turns free, so that the search, not the convention, picks the way to start.
 --split validation scores the validation set of each fold instead of its test map: single, the
 fold's validation sentences minus copies of training sentences; multi, the paragraphs of the fold's
-validation split (all on its training maps), strict start, gold sentences (``rerank.validation``).
+validation split (all on its training maps), strict start, gold sentences (``folds.validation``).
 Recipe choices are made there, never on the test maps; ``per_map`` is then keyed by the fold.
 ``within``: the fraction whose final node is at most d halls from the gold final node (Table 3).
 ``--lang``: the instruction language (en, or zh: the Mandarin translation); by default the one the
@@ -133,7 +133,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
              save_weight=False):
     """Decode and score; write one JSON line per example to the file object ``predictions``.
 
-    ``split='validation'``: each fold's validation instructions (``rerank.validation``) instead of
+    ``split='validation'``: each fold's validation instructions (``folds.validation``) instead of
     its test map ``name`` (strict start, gold sentences, no speaker; ``heading`` as for the test map).
 
     ``speakers``: rerank the beam's final candidates with the speakers in that folder (beam

@@ -3,7 +3,6 @@ import faulthandler
 import signal
 import sys
 import textwrap
-import threading
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -14,6 +13,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 # nothing but the node's own work (none in an idle recorder: measured, 1 hang in 60 SIGINTs), so
 # every wait ends after this long and the loop sees the context is gone.
 WAKE = 0.5   # seconds
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def wants_help(args=None):
@@ -46,23 +46,37 @@ def run_node(make_node, prog, errors=(), args=None, about='', parameters=None):
 
     ``-h`` or ``--help`` prints the node's help (``about`` and ``parameters``, see ``node_help``)
     and returns 0 without starting anything. Ctrl-C and SIGTERM end the spin without a traceback
-    (status 0); more of them while the node is torn down are ignored. If ``make_node`` raises one
-    of ``errors`` (bad parameters, say), print ``prog: reason`` to stderr and return 1.
+    (status 0), however many arrive and whenever: rclpy's handlers shut the context down and the
+    Python-level ones only note the signal, so no KeyboardInterrupt can land in the teardown (or in
+    a bag write). If ``make_node`` raises one of ``errors`` (bad parameters, say), print
+    ``prog: reason`` to stderr and return 1.
     """
     if wants_help(args):
         print(node_help(prog, about, parameters() if callable(parameters) else parameters or {}))
         return 0
     faulthandler.register(signal.SIGUSR1, all_threads=True)   # kill -USR1: where is it stuck?
+    received = []
+    for sig in STOP_SIGNALS:      # before init: rclpy's handlers call these after theirs
+        signal.signal(sig, lambda number, _: received.append(number))
+    try:
+        return init_and_spin(make_node, prog, errors, args, received)
+    finally:                      # Python's finalization puts handlers back to SIG_DFL, not SIG_IGN
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def init_and_spin(make_node, prog, errors, args, received):
+    """``run_node``'s part once the signal handlers are set; ``received`` lists the signals so far."""
     rclpy.init(args=args)
+    if received:                  # a signal before rclpy's handlers were in place
+        rclpy.try_shutdown()
+        return 0
     try:
         node = make_node()
     except errors as e:
         print(f'{prog}: {e}', file=sys.stderr)
         rclpy.try_shutdown()
         return 1
-    except KeyboardInterrupt:     # Ctrl-C while the node was being built (a model loading)
-        rclpy.try_shutdown()
-        return 0
     except RCLError:              # a signal shut the context down while the node was built
         if rclpy.ok():
             raise
@@ -79,8 +93,7 @@ def spin(node):
     """Run ``node``'s callbacks until its context is shut down (Ctrl-C, SIGTERM), without a traceback.
 
     Unlike ``rclpy.spin``, no wait outlasts ``WAKE`` seconds, so a shutdown that wakes nothing
-    (rclpy's signal handler, see ``WAKE``) still ends the spin. Once it ends, the main thread
-    ignores Ctrl-C and SIGTERM: a second one must not cut the node's teardown short with a traceback.
+    (rclpy's signal handler, see ``WAKE``) still ends the spin.
     """
     executor = None
     try:
@@ -88,14 +101,11 @@ def spin(node):
         executor.add_node(node)
         while node.context.ok():
             executor.spin_once(timeout_sec=WAKE)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     except RCLError:              # a signal between two spin steps invalidates the context
         if node.context.ok():
             raise
     finally:
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                signal.signal(sig, signal.SIG_IGN)
         if executor is not None:
             executor.shutdown(0)

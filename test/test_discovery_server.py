@@ -12,6 +12,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -76,16 +77,48 @@ def discovery_server(port):
         server.wait(30)
 
 
+# The client of the server test, in a process of its own: a Fast DDS participant made under
+# ROS_DISCOVERY_SERVER leaves the process unable to meet anyone by simple discovery afterwards
+# (measured: every later in-process client of the suite waited for ever), so pytest makes none.
+# It prints whether it met the sim alone, waits for a line on stdin (the server is up), then
+# prints the result of the observation it gets.
+SERVER_CLIENT = """
+import sys
+from law_nav.ros.planner_client import planner_client
+from law_nav_sim.client import SimClient
+alone, timeout = map(float, sys.argv[1:])
+with planner_client('law_nav_discovery', SimClient) as c:
+    try:
+        c.wait_ready(alone)
+        print('met', flush=True)
+    except TimeoutError:
+        print('alone', c.action_pub.get_subscription_count(), c.observation, flush=True)
+    sys.stdin.readline()
+    print(c.wait_ready(timeout)['result'], flush=True)
+"""
+
+
 def test_the_graph_meets_through_the_discovery_server_only(monkeypatch):
     port = free_udp_port()
-    monkeypatch.setenv('ROS_DISCOVERY_SERVER', f'127.0.0.1:{port}')   # for this client and children
-    with sim_process() as sim, planner_client('law_nav_discovery', SimClient) as c:
-        c.spin_until(lambda: '[sim]: ready' in sim.output(), 'the sim ready', STARTUP)
-        with pytest.raises(TimeoutError):
-            c.wait_ready(ALONE)
-        assert c.action_pub.get_subscription_count() == 0 and c.observation is None
-        with discovery_server(port):
-            assert c.wait_ready(TIMEOUT)['result'] == 'reset'
+    monkeypatch.setenv('ROS_DISCOVERY_SERVER', f'127.0.0.1:{port}')   # for the children
+    with sim_process() as sim:
+        deadline = time.monotonic() + STARTUP
+        while '[sim]: ready' not in sim.output():
+            assert sim.proc.poll() is None and time.monotonic() < deadline, sim.output()
+            time.sleep(0.05)
+        client = subprocess.Popen([sys.executable, '-c', SERVER_CLIENT, str(ALONE), str(TIMEOUT)],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=REPO)
+        try:
+            assert client.stdout.readline().split() == ['alone', '0', 'None']
+            with discovery_server(port):
+                client.stdin.write('\n')
+                client.stdin.flush()
+                assert client.stdout.readline().strip() == 'reset'
+            assert client.wait(TIMEOUT) == 0
+        finally:
+            if client.poll() is None:
+                client.kill()
+            client.wait()
     port = free_udp_port()   # a server of its own for the demo
     monkeypatch.setenv('ROS_DISCOVERY_SERVER', f'127.0.0.1:{port}')
     with discovery_server(port):

@@ -72,6 +72,15 @@ def test_law_nav_up_takes_the_launch_arguments():
     assert up.__doc__.split('\n')[0].replace('``', '') in help_text   # --help shows no reST back-ticks
 
 
+def kill_group(proc):
+    """Kill what is left of ``proc``'s process group: a failed test leaves no node in the graph."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
 def ignoring_ctrl_c():
     """Start as a background job of a shell without job control does: SIGINT ignored (SIG_IGN)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -81,6 +90,7 @@ def ignoring_ctrl_c():
 def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
     proc = subprocess.Popen(UP + ['--model', str(walker()), '--start', '0', '0', '90'], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True,
                             preexec_fn=ignoring_ctrl_c if inherited == 'ignored' else None)
     try:
         with client() as c:
@@ -93,9 +103,7 @@ def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
         output = proc.stdout.read()
         assert 'Traceback' not in output and 'ready: world demo' in output and 'active' in output
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.wait()
+        kill_group(proc)
 
 
 def test_a_second_ctrl_c_while_up_stops_the_nodes_prints_no_traceback():
@@ -113,9 +121,7 @@ def test_a_second_ctrl_c_while_up_stops_the_nodes_prints_no_traceback():
         output = proc.stdout.read()
         assert 'Traceback' not in output and 'KeyboardInterrupt' not in output, output
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+        kill_group(proc)
 
 
 def test_law_nav_up_stops_when_a_node_exits():

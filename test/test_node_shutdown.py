@@ -59,8 +59,8 @@ ROUNDS = {'recorder': 10, 'sim': 4, 'planner': 2}
 
 @pytest.mark.parametrize('kind', ROUNDS)
 def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
-    """N rounds: start the node, wait for its ready line, then 0-1 s, send SIGINT or SIGTERM; it
-    exits 0 within STOP_TIMEOUT. Before the fixes an idle recorder hung once in 60 rounds, and a
+    """N rounds: start the node, wait for its ready line, then 0-1 s, send SIGINT or SIGTERM, in
+    some rounds two or three of them; it exits 0 within STOP_TIMEOUT, with no traceback. Before the fixes an idle recorder hung once in 60 rounds, and a
     planner signalled just after its ready line exited 1 (RCLError from the lifecycle transition)."""
     rng = random.Random(kind)
     command, params, line = {
@@ -74,6 +74,9 @@ def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
             time.sleep(rng.choice([0, rng.uniform(0, 0.2), rng.uniform(0, 1)]))
             sig = rng.choice([signal.SIGINT, signal.SIGTERM])
             started = time.monotonic()
+            for _ in range(rng.choice([0, 0, 1, 2])):   # Ctrl-C pressed again while it stops
+                node.proc.send_signal(sig)
+                time.sleep(rng.uniform(0, 0.05))
             status = node.interrupt(sig)
             took = time.monotonic() - started
             assert status == 0 and took < STOP_TIMEOUT, \

@@ -144,6 +144,7 @@ def test_deactivate_ends_the_running_and_every_queued_instruction_preempted():
     deactivate; all three end preempted; activate again."""
     with sim_process() as sim, planner_process(walker(), PATIENT), graph.client() as c:
         life = Lifecycle(c)
+        graph.warm_up(c)   # the planner hears the sim before a reset whose observation it must get
         for i in range(ROUNDS):
             ids = [f'A{i}', f'B{i}', f'C{i}']
             seq = c.reset_to([0, 0, 90])

@@ -7,7 +7,6 @@ to), ``storage`` (mcap | sqlite3) and ``split_outcomes`` (finish a storage file 
 ``/outcome`` messages; 0: only at exit). See ``msg_docs/bag.md``.
 """
 import importlib
-import signal
 import sys
 import time
 
@@ -100,13 +99,7 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    """Record until Ctrl-C or SIGTERM; return 1 if the bag cannot be written.
-
-    rclpy's signal handlers end the spin; the Python-level handlers do nothing, so that no
-    KeyboardInterrupt can land inside a bag write.
-    """
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda *_: None)
+    """Record until Ctrl-C or SIGTERM; return 1 if the bag cannot be written."""
     return run_node(RecorderNode, 'recorder', (BagError,), args, __doc__, PARAMETERS)
 
 
