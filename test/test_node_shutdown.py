@@ -60,8 +60,10 @@ ROUNDS = {'recorder': 10, 'sim': 4, 'planner': 2}
 @pytest.mark.parametrize('kind', ROUNDS)
 def test_a_node_signalled_at_a_random_moment_exits_0(kind, tmp_path):
     """N rounds: start the node, wait for its ready line, then 0-1 s, send SIGINT or SIGTERM, in
-    some rounds two or three of them; it exits 0 within STOP_TIMEOUT, with no traceback. Before the fixes an idle recorder hung once in 60 rounds, and a
-    planner signalled just after its ready line exited 1 (RCLError from the lifecycle transition)."""
+    some rounds two or three of them; it exits 0 within STOP_TIMEOUT, with no traceback. Before
+    the fixes an idle recorder hung once in 60 rounds, a planner signalled just after its ready
+    line exited 1 (RCLError from the lifecycle transition), and a second signal could land in the
+    teardown as a KeyboardInterrupt traceback."""
     rng = random.Random(kind)
     command, params, line = {
         'recorder': (RECORDER, ['storage:=sqlite3'], 'recording'),
