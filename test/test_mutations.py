@@ -30,6 +30,8 @@ class Mutation(NamedTuple):
 SCORE_EPISODE = 'test/test_score.py::test_an_episode_that_did_not_finish_is_never_scored'
 SCORE_FIRST = 'test/test_score.py::test_the_first_finished_episode_of_an_example_is_the_one_scored'
 PREEMPT_ALL = 'test/test_planner.py::test_preempt_all_ends_the_running_and_every_queued_instruction_preempted'
+BEAM_WHOLE = 'test/test_beam_hand.py::test_a_sentences_whole_final_beam_is_the_hand_worked_one'
+BEAM_PARAGRAPH = 'test/test_beam_hand.py::test_the_best_paragraph_goes_on_from_a_worse_first_sentence_end'
 MUTATIONS = {
     'score: an unfinished (timeout, preempted) episode scored': Mutation(
         'law_nav/score.py', "e['outcome']['status'] in FINISHED and ", '', (SCORE_EPISODE,)),
@@ -53,6 +55,12 @@ MUTATIONS = {
     'deactivate: queued instructions preempted as rejected': Mutation(
         'law_nav/planner/worker.py', "ended = [outcome(job, 'preempted', reason) for job in self._pending]",
         "ended = [outcome(job, 'rejected', reason) for job in self._pending]", (PREEMPT_ALL,)),
+    'beam: the search ends once the best finished hypothesis beats the live ones, not the k-th': Mutation(
+        'law_nav/beam_search.py', 'self.finished[beam - 1].score >= keep[0][1].score',
+        'self.finished[0].score >= keep[0][1].score', (BEAM_WHOLE, BEAM_PARAGRAPH)),
+    "beam: a paragraph's next sentence starts from the best end of the one before only": Mutation(
+        'law_nav/beam_search.py', 'for h in beams[i]] for i in todo]',
+        'for h in beams[i][:1]] for i in todo]', (BEAM_PARAGRAPH,)),
 }
 COPIED = ('law_nav', 'law_nav_sim', 'test', 'pytest.ini')
 LINKED = ('models', 'msg_docs')   # read only
