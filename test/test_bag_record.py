@@ -20,6 +20,7 @@ from std_msgs.msg import String
 from law_nav import bag, corpus, evaluate, folds, rerank, score
 from law_nav import record as record_module
 from law_nav.ros.planner_client import planner_client
+from law_nav.ros.processes import die_with_parent
 
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
 
@@ -39,7 +40,8 @@ def models(tmp_path_factory):
 def record(models, path, *options, maps=(HELD_OUT,)):
     return subprocess.Popen(LAW_NAV + ['record', '--models', str(models), '--bag', str(path), *options]
                             + [a for m in maps for a in ('--map', m)],
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=die_with_parent)
 
 
 def finish(proc, timeout=TIMEOUT):

@@ -14,6 +14,7 @@ from helpers.processes import LAW_NAV
 
 from law_nav import up
 from law_nav.ros.planner_node import parameters
+from law_nav.ros.processes import die_with_parent
 from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
 from law_nav_sim.sim_node import PARAMETERS
 
@@ -83,6 +84,7 @@ def kill_group(proc):
 
 def ignoring_ctrl_c():
     """Start as a background job of a shell without job control does: SIGINT ignored (SIG_IGN)."""
+    die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
@@ -91,7 +93,7 @@ def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
     proc = subprocess.Popen(UP + ['--model', str(walker()), '--start', '0', '0', '90'], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True,
-                            preexec_fn=ignoring_ctrl_c if inherited == 'ignored' else None)
+                            preexec_fn=ignoring_ctrl_c if inherited == 'ignored' else die_with_parent)
     try:
         with client() as c:
             out = c.instruct('go forward', TIMEOUT)
@@ -109,7 +111,8 @@ def test_law_nav_up_runs_the_sim_and_the_planner_until_ctrl_c(inherited):
 def test_a_second_ctrl_c_while_up_stops_the_nodes_prints_no_traceback():
     """Ctrl-C twice in a terminal: SIGINT to the whole foreground group (up and both nodes), twice."""
     proc = subprocess.Popen(UP + ['--model', str(walker())], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                            preexec_fn=die_with_parent)
     try:
         with client() as c:
             for _ in range(2):

@@ -14,6 +14,7 @@ from helpers.models import mandarin_model, walker, wanderer
 from helpers.processes import LAW_NAV
 
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS
+from law_nav.ros.processes import die_with_parent
 
 DEMO = [*LAW_NAV, 'demo']
 DEFAULT_MODEL = REPO / 'models' / 'default'
@@ -96,7 +97,7 @@ def test_demo_with_the_shipped_default_model_is_the_documented_example(domain):
 def test_demo_stops_its_children_when_terminated(domain):
     env = {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
     demo = subprocess.Popen(DEMO + ['--model', str(walker())], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=env, cwd=REPO)
+                            stderr=subprocess.DEVNULL, env=env, cwd=REPO, preexec_fn=die_with_parent)
     deadline = time.monotonic() + 120
     children = (b'law_nav_sim.sim_node', b'law_nav.ros.planner_node')
     while not all(any(c in cmd for cmd in commands(domain).values()) for c in children):
