@@ -16,7 +16,7 @@ ARGUMENTS = [   # name, default, description (law-nav up takes the same, as --na
     ('world', 'demo', 'world of the sim: demo, grid, jelly, l or a map file'),
     ('start', '[0, 0, 90]', 'start pose [x, y, heading] of the sim'),
     ('model', '', "planner model folder ('' is the installed models/default)"),
-    ('decode', 'greedy', 'planner decoding: greedy or beam'),
+    ('decode', 'beam', 'planner decoding: beam or greedy'),
     ('autostart', 'true', 'configure and activate the planner at start-up (lifecycle)'),
     ('rviz', 'false', 'also start RViz with rviz/law_nav.rviz'),
 ]

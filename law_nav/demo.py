@@ -11,7 +11,7 @@ from law_nav.ros.processes import PLANNER, SIM, STARTUP, Child, sim_params, stop
 from law_nav_sim.interface import DEFAULT_START
 from law_nav_sim.world import CORPUS_WORLDS, load_world, say_pose
 
-DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
+DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk forward to the stool'
 DEMO_INSTRUCTIONS = {'en': DEMO_INSTRUCTION,   # the same route in each language a model may expect
                      'zh': '右转并往前走到帽架处。左转走到凳子处'}
 

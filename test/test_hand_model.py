@@ -146,7 +146,7 @@ def test_the_planner_takes_the_hand_worked_decisions(policy, decode):
 
 
 def test_the_planner_max_steps_in_a_non_final_sentence(policy):
-    loop = Loop(policy, max_steps=2)
+    loop = Loop(policy, max_steps=2, decode='greedy')
     out = loop.run((0, 0, 90), 'go forward. turn right. go forward')
     assert (out['status'], out['actions'], out['final_pose']) == \
         ('max_steps', ['forward'] * 3, {'x': 3, 'y': 0, 'heading': 90})

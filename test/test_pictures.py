@@ -12,7 +12,7 @@ from law_nav.checkpoint import load_policy
 from law_nav_sim.observation import observe
 from law_nav_sim.world import ACTIONS, Pose, load_world
 
-DEMO_TEXT = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
+DEMO_TEXT = 'turn right and go forward to the hatrack. turn left and walk forward to the stool'
 DEFAULT = str(REPO / 'models' / 'default')
 VDEV = str(REPO / 'models' / 'vdev')
 

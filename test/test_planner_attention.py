@@ -8,7 +8,7 @@ from law_nav.checkpoint import load_policy
 from law_nav.corpus import split_sentences
 from law_nav_sim.world import Pose, load_world
 
-TEXT = 'turn right and go forward to the hatrack. turn left and walk to the bar stool'
+TEXT = 'turn right and go forward to the hatrack. turn left and walk forward to the stool'
 START = Pose(0, 0, 90)
 
 

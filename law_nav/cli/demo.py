@@ -22,7 +22,8 @@ def main(argv=None, prog='law-nav demo'):
     parser.add_argument('--model', help='model folder (default: the shipped models/default); with a '
                                         'Mandarin model (law-nav train --lang zh) the default '
                                         f'instruction is "{DEMO_INSTRUCTIONS["zh"]}"')
-    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy', help='planner decoding')
+    parser.add_argument('--decode', choices=('beam', 'greedy'), default='beam',
+                        help="planner decoding (default: beam, the planner's own default)")
     parser.add_argument('--json', action='store_true',
                         help='print the outcome as one JSON object on the last line')
     args = parser.parse_args(argv)

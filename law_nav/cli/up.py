@@ -19,8 +19,8 @@ def main(argv=None, prog='law-nav up'):
                         default=DEFAULT_START, help='start pose of the sim')
     parser.add_argument('--model', default='',
                         help="planner model folder (default: '', the installed models/default)")
-    parser.add_argument('--decode', choices=('greedy', 'beam'), default='greedy',
-                        help='planner decoding')
+    parser.add_argument('--decode', choices=('beam', 'greedy'), default='beam',
+                        help="planner decoding (default: beam, the planner's own default)")
     parser.add_argument('--autostart', action=argparse.BooleanOptionalAction, default=True,
                         help='configure and activate the planner at start-up (lifecycle)')
     args = parser.parse_args(argv)

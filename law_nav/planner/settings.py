@@ -25,11 +25,11 @@ def setting(default, about):
 class Settings:
     """How the planner decodes and schedules; every field is a parameter of the planner node."""
 
-    decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
+    decode: str = setting('beam', 'greedy (the live observation decides each step) or beam '
                                     '(plan on a copy of the world as law-nav evaluate decodes, with '
                                     'reorient and the speaker; execute; replan on mismatch)')
     beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
-    reorient: str = setting('first', 'first: before its first move the robot may turn in place to '
+    reorient: str = setting('off', 'first: before its first move the robot may turn in place to '
                                      'face any heading, those turns free in the search, so the '
                                      'instruction, not the heading it happens to face, decides how '
                                      'it sets off; off: it sets off as it faces. An instruction\'s '

@@ -15,7 +15,6 @@ from law_nav.report.plan import (
     ABLATION_RUNS,
     FOUR_HEADINGS,
     HEADLINE,
-    HEADLINE_REORIENT,
     MAIN_START,
     MANDARIN,
     MANDARIN_SETTINGS,
@@ -76,24 +75,24 @@ def run_robustness(job):
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 
-def headline_command(models, follower, spoken, split, task, limit):
+def headline_command(models, follower, spoken, split, reorient, task, limit):
     """The ``law-nav evaluate`` command line of one headline measurement."""
     cmd = f'law-nav evaluate --models {models}/{follower} --task {task} --decode beam --beam 10'
     cmd += f' --split {split}' if split != 'test' else ''
     cmd += f' --speaker {models}/{spoken} --speaker-weight auto' if spoken else ''
-    return cmd + f' --reorient {HEADLINE_REORIENT} --start-heading all' + \
+    return cmd + f' --reorient {reorient} --start-heading all' + \
         (f' --limit {limit}' if limit else '') + ' --json'
 
 
 def run_headline(job):
-    """One headline evaluation (a pool task): (models, what, follower, speaker, split, task, limit)."""
-    models, where, follower, spoken, split, task, limit = job
+    """One headline evaluation (a pool task); ``job`` is a ``plan.HEADLINE`` row with models and limit."""
+    models, where, follower, spoken, split, reorient, task, limit = job
     torch.set_num_threads(1)
     r = evaluate.evaluate(Path(models) / follower, task, 'beam', 10, MAPS, limit, heading='all',
                           speakers=Path(models) / spoken if spoken else None, speaker_weight='auto',
-                          split=split, reorient=HEADLINE_REORIENT)
-    return {**r, 'where': where, 'follower': follower, 'command': headline_command(models, follower, spoken,
-                                                                                  split, task, limit),
+                          split=split, reorient=reorient)
+    return {**r, 'where': where, 'follower': follower, 'reorient': reorient,
+            'command': headline_command(models, follower, spoken, split, reorient, task, limit),
             'measured': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}
 
 

@@ -19,16 +19,19 @@ ROBUSTNESS = [('single', 'greedy', 'all', 'gold', False), ('single', 'beam', 'al
               ('single', 'beam', 'all', 'gold', True), ('multi', 'beam', 'all', 'gold', True)]
 
 
-# The headline: from any start heading, as the planner follows (beam 10, searched from all four
-# headings where the start heading is unknown, mean of the four start headings):
-# (what, follower folder, speaker folder or None, split, task)
+# The headline: from any start heading, as the planner follows (beam 10, mean of the four start
+# headings; reorient 'unknown': searched from all four headings where the start heading is unknown,
+# 'off': as the planner's defaults decode): (what, follower folder, speaker folder or None, split,
+# reorient, task)
 FOUR_HEADINGS = 'vdev-4h'   # <models>/vdev-4h: the vDev folds trained from all four start headings
-HEADLINE = [(where, follower, speaker, split, task) for where, follower, speaker, split in (
-    ('held-out map (vDev test maps)', FOUR_HEADINGS, 'vdev-speaker', 'test'),
-    ("training maps (vDev folds' validation split)", FOUR_HEADINGS, None, 'validation'),
-    ("the planner's default model on its validation split", 'default', None, 'validation'))
-    for task in TASKS]
-HEADLINE_REORIENT = 'unknown'
+HEADLINE = [(where, follower, speaker, split, reorient, task)
+            for where, follower, speaker, split, reorient in (
+                ('held-out map (vDev test maps)', FOUR_HEADINGS, 'vdev-speaker', 'test', 'unknown'),
+                ("training maps (vDev folds' validation split)", FOUR_HEADINGS, None, 'validation',
+                 'unknown'),
+                ("the planner's default model, with the planner's defaults, on its validation split",
+                 'default', None, 'validation', 'off'))
+            for task in TASKS]
 
 ABLATION_RUNS = (('single', MAIN_START), ('multi', MAIN_START), ('multi', OTHER_START))   # beam 10
 

@@ -152,7 +152,8 @@ def headline(results):
         one = single or multi
         if one is None:
             continue
-        decoding = 'beam 10, reoriented' + (' + speaker' if 'speaker' in one else '')
+        decoding = 'beam 10' + (', reoriented' if one['reorient'] != 'off' else '') + \
+            (' + speaker' if 'speaker' in one else '')
         cells = [with_error(r['mean_over_headings']['accuracy'], r['n']) if r else '–'
                  for r in (single, multi)]
         out.append(f'| {where} | models/{one["follower"]} | {decoding} | ' + ' | '.join(cells) + ' |')
