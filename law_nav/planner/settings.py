@@ -1,4 +1,7 @@
-"""The planner's settings: how it decodes and schedules (each one a parameter of the planner node)."""
+"""The planner's settings: how it decodes and schedules (each one a parameter of the planner node).
+
+They may change while the planner runs: each instruction keeps the settings in force when it arrived.
+"""
 from dataclasses import dataclass, field, fields
 
 from law_nav.policy import MAX_STEPS
@@ -16,9 +19,12 @@ def number(text):
         return float('nan')
 
 
-def setting(default, about):
-    """A Settings field with its description (the node turns each field into a ROS parameter)."""
-    return field(default=default, metadata={'about': about})
+def setting(default, about, limits=None):
+    """A Settings field with its description and, for a number, its (lowest, highest) value.
+
+    The node turns each field into a ROS parameter, its limits into the descriptor's range.
+    """
+    return field(default=default, metadata={'about': about, 'limits': limits})
 
 
 @dataclass
@@ -28,7 +34,7 @@ class Settings:
     decode: str = setting('greedy', 'greedy (the live observation decides each step) or beam '
                                     '(plan on a copy of the world as law-nav evaluate decodes, with '
                                     'reorient and the speaker; execute; replan on mismatch)')
-    beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)')
+    beam_width: int = setting(10, 'hypotheses kept by beam search (decode beam)', (1, 1000))
     reorient: str = setting('first', 'first: before its first move the robot may turn in place to '
                                      'face any heading, those turns free in the search, so the '
                                      'instruction, not the heading it happens to face, decides how '
@@ -40,17 +46,18 @@ class Settings:
                                           "with a speaker): auto, the weights stored with the "
                                           "speaker (one for single sentences, one for paragraphs, "
                                           "chosen on validation), or a number in [0, 1]")
-    max_steps: int = setting(MAX_STEPS, 'moves per sentence before giving up on a stop')
+    max_steps: int = setting(MAX_STEPS, 'moves per sentence before giving up on a stop', (1, 1000))
     world: str = setting('', 'world to plan on for decode beam: grid, jelly, l, demo or a map '
                              "file; '' plans on the world named in the sim's observations")
     observation_timeout: float = setting(10.0, 'seconds to wait for the sim: for the observation '
-                                               'that answers an action, or for a first one')
+                                               'that answers an action, or for a first one',
+                                         (0.1, 86400.0))
     busy_policy: str = setting('queue', 'what an instruction arriving mid-run does: queue (wait '
                                         'its turn), preempt (the running one ends preempted) or '
                                         'reject')
     queue_size: int = setting(10, 'instructions that may wait (busy_policy queue); more are '
-                                  'rejected')
-    max_chars: int = setting(10_000, 'longer instructions are rejected')
+                                  'rejected', (0, 1000))
+    max_chars: int = setting(10_000, 'longer instructions are rejected', (1, 1_000_000))
     attention: bool = setting(False, "add each decision's attention weights over the words to the "
                                      'outcome (one more model pass per sentence, after the run)')
 
@@ -66,14 +73,17 @@ class Settings:
         if self.busy_policy not in BUSY_POLICIES:
             wrong.append(f'busy_policy must be one of {", ".join(BUSY_POLICIES)}, '
                          f'not {self.busy_policy!r}')
-        for name, low in (('beam_width', 1), ('max_steps', 1), ('queue_size', 0), ('max_chars', 1)):
-            if getattr(self, name) < low:
-                wrong.append(f'{name} must be at least {low}, not {getattr(self, name)}')
-        if not self.observation_timeout > 0:
-            wrong.append(f'observation_timeout must be positive, not {self.observation_timeout}')
+        for name, (low, high) in self.limits().items():
+            if not low <= getattr(self, name) <= high:
+                wrong.append(f'{name} must be from {low} to {high}, not {getattr(self, name)}')
         return wrong
 
     @classmethod
     def descriptions(cls):
         """Return {name: (default, description)} for every setting."""
         return {f.name: (f.default, f.metadata['about']) for f in fields(cls)}
+
+    @classmethod
+    def limits(cls):
+        """Return {name: (lowest, highest)} for every number setting."""
+        return {f.name: f.metadata['limits'] for f in fields(cls) if f.metadata['limits']}
