@@ -10,7 +10,10 @@ QUOTE = 200          # characters of an over-long instruction echoed back in its
 
 @dataclass
 class Job:
-    """One instruction: its id, text and sentences, and the observation seq it must start from."""
+    """One instruction: its id, text and sentences, and the observation seq it must start from.
+
+    ``settings`` and ``reranker`` are the planner's when it arrived: its run keeps them.
+    """
 
     id: str
     text: str
@@ -19,6 +22,8 @@ class Job:
     reorient: bool = None   # the instruction's own "reorient", or None: the planner's parameter decides
     cancel: str = ''        # set when preempted: the reason
     finished: bool = False  # set once its outcome is sent
+    settings: object = None   # settings.Settings
+    reranker: object = None   # decoding.Rerank, or None: the beam's best route
 
 
 @dataclass

@@ -30,13 +30,12 @@ class LockStep:
     """The sim as the planner sees it: ``observe`` feeds it, ``_act`` sends one action and waits.
 
     ``send_action(word)`` publishes one action; ``can_send()`` tells whether the sim listens to
-    actions yet; ``log(text)`` reports malformed observations; ``settings.observation_timeout`` bounds
-    every wait.
+    actions yet; ``log(text)`` reports malformed observations; the ``observation_timeout`` of a job's
+    settings bounds its every wait.
     """
 
-    def __init__(self, settings, send_action, can_send, log):
+    def __init__(self, send_action, can_send, log):
         """Nothing seen yet."""
-        self.settings = settings
         self._send_action, self._can_send, self._log = send_action, can_send, log
         self._cv = threading.Condition()
         self._latest = None      # the newest observation
@@ -110,7 +109,7 @@ class LockStep:
 
         Return the latest observation and the number of resets so far, as they were at that moment.
         """
-        timeout = self.settings.observation_timeout
+        timeout = job.settings.observation_timeout
         deadline = time.monotonic() + timeout
         with self._cv:
             while not done():

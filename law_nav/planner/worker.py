@@ -4,7 +4,8 @@ Greedy decoding decides each step from the live observation (``greedy.SentenceFo
 decoding plans the whole instruction on a copy of the world exactly as ``law-nav evaluate`` decodes
 (``decoding.routes``: the beam search, the free turns of a reoriented start, the speaker's choice),
 executes the plan and replans the rest where the sim did something else. The waiting is
-``law_nav.planner.lockstep``'s.
+``law_nav.planner.lockstep``'s. Settings may change while it runs (``Planner.change``): each
+instruction keeps the settings (and the reranker) in force when it arrived.
 """
 import itertools
 import threading
@@ -21,6 +22,13 @@ from law_nav_sim.world import WorldError, load_world
 SHOW_UNKNOWN = 5     # unknown words named in a reason
 
 
+def loaded_worlds(settings):
+    """The world ``settings`` name, loaded: {name: World}, {} for ''; ValueError if they are bad."""
+    if wrong := settings.problems():
+        raise ValueError('; '.join(wrong))
+    return {settings.world: load_world(settings.world)} if settings.world else {}
+
+
 class Planner(LockStep):
     """Instructions in, actions out, in lock-step with the sim's observations.
 
@@ -29,18 +37,17 @@ class Planner(LockStep):
     lost); ``log(text)`` reports internal errors; ``send_plan(poses)``, if given, gets the planned
     poses of each sentence as beam decoding starts executing it; ``reranker`` (``decoding.Rerank``),
     if given, lets a speaker choose among beam decoding's final routes. Feed it with ``observe``
-    and ``instruct`` from any thread; ``close`` stops the worker.
+    and ``instruct`` from any thread, ``change`` the settings from any thread; ``close`` stops the
+    worker.
     """
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
                  log=print, send_plan=None, reranker=None, ids=None):
         """Check the settings and the ``world`` they name (ValueError); start the worker thread."""
-        if wrong := settings.problems():
-            raise ValueError('; '.join(wrong))
-        super().__init__(settings, send_action, can_send, log)
-        self.policy, self.reranker = policy, reranker
+        self._worlds = loaded_worlds(settings)   # the worlds beam decoding plans on, by name
+        super().__init__(send_action, can_send, log)
+        self.policy, self.settings, self.reranker = policy, settings, reranker
         self.language = language(policy.lang)   # how its instructions are read
-        self._worlds = {settings.world: load_world(settings.world)} if settings.world else {}
         self._send_outcome = send_outcome
         self._send_plan = send_plan or (lambda poses: None)
         self._pending = deque()  # jobs waiting (the first is next)
@@ -58,7 +65,7 @@ class Planner(LockStep):
             if not problem:
                 problem = self._admit(job, ended)
             if problem:
-                ended.append(outcome(job, 'rejected', problem, max_chars=self.settings.max_chars))
+                ended.append(outcome(job, 'rejected', problem, max_chars=job.settings.max_chars))
             self._cv.notify_all()
         for done in ended:
             self._send_outcome(done)
@@ -66,7 +73,7 @@ class Planner(LockStep):
 
     def _admit(self, job, ended):
         """Queue ``job`` under the busy policy; return why it is rejected, or ''."""
-        s = self.settings
+        s = job.settings
         if len(job.text) > s.max_chars:
             return f'instruction too long: {len(job.text)} characters (max_chars {s.max_chars})'
         if not any(self.language.tokenize(t) for t in job.sentences):
@@ -89,18 +96,29 @@ class Planner(LockStep):
         return ''
 
     def _parse(self, data):
-        """``parse_instruction`` in the model's language, with an automatic id if it has none."""
+        """``parse_instruction`` in the model's language; an automatic id if none; the settings now."""
         job, problem = parse_instruction(data, self.language.split_sentences)
         if job.id is None:
             job.id = f'{AUTO_ID}{next(self._ids)}'
+        job.settings, job.reranker = self.settings, self.reranker
         return job, problem
 
     def reject(self, data, reason):
         """Answer the data of one /instruction message with a ``rejected`` outcome; return its id."""
         with self._cv:
             job, _ = self._parse(data)
-        self._send_outcome(outcome(job, 'rejected', reason, max_chars=self.settings.max_chars))
+        self._send_outcome(outcome(job, 'rejected', reason, max_chars=job.settings.max_chars))
         return job.id
+
+    def change(self, settings, reranker=None):
+        """Take ``settings`` and ``reranker`` for the instructions that arrive from now on.
+
+        ValueError if the settings or the ``world`` they name are bad (nothing changes then).
+        """
+        worlds = loaded_worlds(settings)
+        with self._cv:
+            self._worlds.update(worlds)
+            self.settings, self.reranker = settings, reranker
 
     def preempt_all(self, reason, timeout=10.0):
         """End the running and every waiting instruction ``preempted`` for ``reason``.
@@ -156,19 +174,19 @@ class Planner(LockStep):
 
     def _run(self, job):
         """Follow ``job`` to its end; return its outcome."""
+        s = job.settings
         sentences = [self.language.tokenize(t) for t in job.sentences]
-        run = Run(job, sentences, views=[] if self.settings.attention else None)
+        run = Run(job, sentences, views=[] if s.attention else None)
         try:
             observation, run.resets = self._wait(job, self._is_current(job))
             run.saw(observation)
-            status, reason = (self._greedy if self.settings.decode == 'greedy' else self._beam)(
-                run, observation)
+            status, reason = (self._greedy if s.decode == 'greedy' else self._beam)(run, observation)
         except Interrupted as e:
             status, reason = e.status, e.reason
         except WorldError as e:
             status, reason = 'rejected', f'cannot plan: {e}'
         done = outcome(job, status, reason, run)
-        if self.settings.attention:
+        if s.attention:
             done['attention'] = self._attention(run)
         return done
 
@@ -180,7 +198,7 @@ class Planner(LockStep):
         out, first = [], run.turns
         for words, end in zip(run.sentences, run.ends):
             moves = run.actions[first:end]
-            decisions = moves + (['stop'] if len(moves) < self.settings.max_steps else [])
+            decisions = moves + (['stop'] if len(moves) < run.job.settings.max_steps else [])
             _, weights = self.policy.trace(words, run.views[first:first + len(decisions)])
             out.append({'words': words, 'actions': decisions,
                         'weights': [[round(w, 4) for w in row] for row in weights.tolist()]})
@@ -190,7 +208,7 @@ class Planner(LockStep):
     def _greedy(self, run, observation):
         capped = []
         for i, tokens in enumerate(run.sentences):
-            follower = SentenceFollower(self.policy, tokens, self.settings.max_steps)
+            follower = SentenceFollower(self.policy, tokens, run.job.settings.max_steps)
             while (action := follower.decide(observation['view'])) not in ('stop', None):
                 observation = self._move(run, action)
             run.ends.append(len(run.actions))
@@ -199,7 +217,7 @@ class Planner(LockStep):
         return self._finish(run, capped)
 
     def _beam(self, run, observation):
-        s = self.settings
+        s = run.job.settings
         world = self._world(s.world or observation['world'])
         caps = [s.max_steps] * len(run.sentences)   # moves left per sentence
         reorient = s.reorient == 'first' if run.job.reorient is None else run.job.reorient
@@ -207,7 +225,8 @@ class Planner(LockStep):
         while first < len(run.sentences):
             pose = world.check_pose(pose_of(observation))   # WorldError if the copy lacks it
             [chosen] = decoding.routes(self.policy, [(world, pose, run.sentences[first:])], s.beam_width,
-                                       [reorient and not run.actions], self.reranker, caps=[caps[first:]])
+                                       [reorient and not run.actions], run.job.reranker,
+                                       caps=[caps[first:]])
             if not run.actions:
                 run.turns = chosen.starts[0]
             first, observation = self._execute(run, chosen.segments(turns=True), first, caps, observation)
@@ -243,7 +262,7 @@ class Planner(LockStep):
         if capped:
             which = ', '.join(str(i + 1) for i in capped)
             status, reason = 'max_steps', (f'sentence {which} of {n} reached max_steps '
-                                           f'({self.settings.max_steps}) without stopping')
+                                           f'({run.job.settings.max_steps}) without stopping')
         else:
             status, reason = 'stopped', f'stopped after {count(len(run.actions), "action")} ' \
                                         f'({count(n, "sentence")})'
