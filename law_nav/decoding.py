@@ -34,14 +34,27 @@ class Rerank:
 def load_reranker(folder, weight, follower_meta, norm='sum'):
     """The ``Rerank`` of the speaker in ``folder`` for a follower (its ``meta``; ModelError: other folds).
 
-    ``weight``: 'auto', the (weight, norm) of each kind stored with the speaker
-    (``rerank.stored_weights``), or a number in [0, 1], with ``norm``, for every instruction.
+    ``weight`` and ``norm`` as for ``speaker_weights``.
     """
+    return Rerank(*load_speaker(folder, follower_meta), speaker_weights(folder, weight, norm))
+
+
+def load_speaker(folder, follower_meta):
+    """(model, vocabulary) of the speaker in ``folder`` for a follower (its ``meta``; ModelError: others)."""
     model, vocab, meta = speaker.load(folder)
     rerank.same_fold(follower_meta, meta)
-    weights = rerank.stored_weights(folder) if weight == 'auto' else \
+    return model, vocab
+
+
+def speaker_weights(folder, weight, norm='sum'):
+    """A ``Rerank``'s weights: {kind: (weight, norm)}.
+
+    ``weight``: 'auto', the (weight, norm) of each kind stored with the speaker in ``folder``
+    (``rerank.stored_weights``; ModelError if it has none), or a number in [0, 1], with ``norm``,
+    for every instruction.
+    """
+    return rerank.stored_weights(folder) if weight == 'auto' else \
         {kind: (float(weight), norm) for kind in rerank.KINDS}
-    return Rerank(model, vocab, weights)
 
 
 def scored_beams(policy, spoken, examples, beam=10, done=None, reorient=None, caps=None):
