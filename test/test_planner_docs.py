@@ -3,17 +3,18 @@ import json
 import re
 
 from conftest import REPO
-from helpers.graph import TIMEOUT, client, planner_process
+from helpers.graph import TIMEOUT, PlannerParameters, client, planner_process
 from helpers.models import walker
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
 
 from law_nav.planner.jobs import Job, outcome
 from law_nav.planner.settings import Settings
+from law_nav.ros.planner_node import CONFIGURE_TIME, RUN_TIME, START_UP
 
 DOCS = REPO / 'msg_docs'
 INFRASTRUCTURE = ('/rosout', '/parameter_events', '/planner/')   # every node has these
 STATUSES = {'stopped', 'max_steps', 'timeout', 'rejected', 'preempted'}
+STANDARD = {'use_sim_time', 'start_type_description_service'}   # parameters every node has
+WHEN = {'run time': RUN_TIME, 'configure': CONFIGURE_TIME, 'start-up': START_UP}   # the set column
 
 
 def table_rows(page):
@@ -43,31 +44,23 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
         c.spin_until(lambda: set(documented) <= set(found()), 'the planner endpoints', TIMEOUT)
         graph = (c.get_publisher_names_and_types_by_node('planner', '/')
                  + c.get_subscriber_names_and_types_by_node('planner', '/'))
-        parameters = AsyncParameterClient(c, 'planner')
-        c.spin_until(parameters.services_are_ready, 'planner parameter services', TIMEOUT)
-        names = parameters.list_parameters()
-        c.spin_until(names.done, 'parameter list', TIMEOUT)
-        # read at start-up, read-only afterwards (planner.md): every set is refused
-        changes = [Parameter('decode', value='beam'), Parameter('max_steps', value=3),
-                   Parameter('observation_timeout', value=1.0), Parameter('model', value='/tmp')]
-        refused = parameters.set_parameters(changes)
-        c.spin_until(refused.done, 'set_parameters response', TIMEOUT)
-        kept = parameters.get_parameters([p.name for p in changes])
-        c.spin_until(kept.done, 'get_parameters response', TIMEOUT)
-    assert [r.successful for r in refused.result().results] == [False] * 4
-    assert all('read-only' in r.reason for r in refused.result().results)
-    assert [v.string_value or v.integer_value or v.double_value for v in kept.result().values] == \
-        ['greedy', 50, 10.0, str(walker())]
+        parameters = PlannerParameters(c)
+        names = c.call(parameters.client.list_parameters(), 'parameter list', TIMEOUT).result.names
+        described = parameters.describe(*set(names) - STANDARD)
     endpoints = {name: types[0] for name, types in graph if not name.startswith(INFRASTRUCTURE)}
     assert {name: rows[name][1].split()[0].strip('`') for name in endpoints} == endpoints
     assert endpoints == documented   # both ways: nothing undocumented, nothing documented missing
     for name in endpoints:
         assert (DOCS / f'{name[1:]}.md').is_file()
-    standard = {'use_sim_time', 'start_type_description_service'}   # every node has these
-    assert set(names.result().result.names) - standard == \
-        {'model', 'speaker', 'threads', 'autostart', *Settings.descriptions()}
+    assert set(described) == {'model', 'speaker', 'threads', 'autostart', *Settings.descriptions()}
     for name, (default, _) in Settings.descriptions().items():
         assert rows[name][1] == shown(default), name
+    for name, descriptor in described.items():   # when it may be set, and its range: as documented
+        kind, _, when, _ = rows[name]
+        assert (descriptor.additional_constraints, descriptor.read_only) == (WHEN[when], when == 'start-up')
+        ranges = descriptor.integer_range or descriptor.floating_point_range
+        assert [(r.from_value, r.to_value) for r in ranges] == \
+            [(float(low), float(high)) for low, high in re.findall(r'([\d.]+) to ([\d.]+)', kind)], name
 
 
 def test_the_outcome_page_documents_every_key_and_its_example_is_one():

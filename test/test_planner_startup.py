@@ -11,8 +11,8 @@ from helpers.models import walker
 @pytest.mark.parametrize('param, reason', [
     ('decode:=sample', "decode must be one of greedy, beam, not 'sample'"),
     ('busy_policy:=drop', "busy_policy must be one of queue, preempt, reject, not 'drop'"),
-    ('queue_size:=-1', 'queue_size must be at least 0, not -1'),
-    ('threads:=0', 'threads must be at least 1, not 0'),
+    ('queue_size:=-1', 'Parameter queue_size out of range. Min: 0, Max: 1000, value: -1'),
+    ('threads:=0', 'Parameter threads out of range. Min: 1, Max: 64, value: 0'),
     ('world:=nowhere', "unknown world 'nowhere'"),
     ('observation_timeout:=3', "expecting type 'DOUBLE'"),
     ('model:=/nonexistent', 'model folder /nonexistent does not exist; set the model parameter'),

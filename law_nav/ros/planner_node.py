@@ -9,22 +9,25 @@ It is a managed (lifecycle) node, as Nav2's are: ``configure`` loads and warms t
 default) it configures and activates itself at start-up, so ``ros2 run law_nav planner`` serves at
 once and bad parameters or a bad model make it exit with status 1. A transition the current state
 does not have is answered ``success: false``; after ``shutdown`` (state ``finalized``) the process
-exits. It publishes ``/diagnostics`` once a second in every state, and with ``decode:=beam`` its plan
-for the running sentence on ``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``),
+exits. The settings (``law_nav.planner.settings``) may be set at run time, for the instructions
+that arrive from then on; ``model``, ``speaker`` and ``threads`` only while unconfigured. It
+publishes ``/diagnostics`` once a second in every state, and with ``decode:=beam`` its plan for the
+running sentence on ``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``),
 reranked by the ``speaker`` when there is one for the model's fold.
 """
 import itertools
 import json
 import sys
 import time
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import torch
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Path as PathMsg
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from law_nav import decoding
@@ -33,7 +36,7 @@ from law_nav.greedy import warm
 from law_nav.model_files import ModelError, package_folders, training_maps
 from law_nav.planner.jobs import count
 from law_nav.planner.settings import Settings
-from law_nav.planner.worker import Planner
+from law_nav.planner.worker import Planner, loaded_worlds
 from law_nav_sim import interface, rviz
 from law_nav_sim.node_main import run_node
 
@@ -64,21 +67,58 @@ def as_text(value):
     return str(value)
 
 
-THREADS = (1, 'torch CPU threads; one decision at a time runs fastest on one, above all on a busy '
-              'machine')
+def typed(default, value):
+    """A parameter's value as the planner takes it: a text parameter's (``default`` text) as text."""
+    return as_text(value) if isinstance(default, str) else value
+
+
+# When a parameter may be set (its descriptor's additional_constraints)
+RUN_TIME = 'settable at run time: the instructions that arrive after a change follow it'
+CONFIGURE_TIME = 'read by configure: set it while unconfigured (deactivate, cleanup, set it, configure)'
+START_UP = 'read-only: read at start-up only'
+TO_UNCONFIGURED = {'active': 'deactivate, cleanup', 'inactive': 'cleanup'}   # transitions, by state
+
+THREADS_ABOUT = ('torch CPU threads; one decision at a time runs fastest on one, above all on a busy '
+                 'machine')
 MODEL_ABOUT = "folder of member-*.pt files (an ensemble) to decode with; '' is the default"
 SPEAKER_ABOUT = (f"folder of speaker-*.pt files (law-nav train-speaker on the model's fold) that "
                  f"chooses among beam decoding's final routes; '' is the shipped models/"
                  f"{DEFAULT_SPEAKER}, used if it was trained on the model's fold; {NO_SPEAKER}: "
                  f"the beam's best route")
-AUTOSTART = (True, 'configure and activate at start-up (exit 1 if that fails); false: wait '
+AUTOSTART_ABOUT = ('configure and activate at start-up (exit 1 if that fails); false: wait '
                    'unconfigured for the lifecycle services (configure, activate, ...)')
 
 
+def declared():
+    """(name, default, description, when it may be set, (lowest, highest) or None) of every parameter."""
+    limits = Settings.limits()
+    return [('model', default_model(), MODEL_ABOUT, CONFIGURE_TIME, None),
+            ('speaker', '', SPEAKER_ABOUT, CONFIGURE_TIME, None),
+            ('threads', 1, THREADS_ABOUT, CONFIGURE_TIME, (1, 64)),
+            ('autostart', True, AUTOSTART_ABOUT, START_UP, None),
+            *((name, default, about, RUN_TIME, limits.get(name))
+              for name, (default, about) in Settings.descriptions().items())]
+
+
 def parameters():
-    """{name: (default, description)} of every planner parameter."""
-    return {'model': (default_model(), MODEL_ABOUT), 'speaker': ('', SPEAKER_ABOUT), 'threads': THREADS,
-            'autostart': AUTOSTART, **Settings.descriptions()}
+    """{name: (default, description [when it may be set; its range])} of every parameter (--help)."""
+    return {name: (default, f'{about} [{when}' + (f'; {limits[0]} to {limits[1]}]' if limits else ']'))
+            for name, default, about, when, limits in declared()}
+
+
+def descriptor(default, about, when, limits=None):
+    """The ParameterDescriptor of a parameter.
+
+    A text one takes any type (``as_text``), a number has its ``limits`` as its range, one read at
+    start-up only is read-only.
+    """
+    described = ParameterDescriptor(description=about, additional_constraints=when,
+                                    read_only=when == START_UP, dynamic_typing=isinstance(default, str))
+    if limits and isinstance(default, float):
+        described.floating_point_range = [FloatingPointRange(from_value=limits[0], to_value=limits[1])]
+    elif limits:
+        described.integer_range = [IntegerRange(from_value=limits[0], to_value=limits[1])]
+    return described
 
 
 class StepTimer:
@@ -124,16 +164,18 @@ class PlannerNode(LifecycleNode):
     def __init__(self, **kwargs):
         """Declare the parameters; with ``autostart``, configure and activate.
 
-        Raise ModelError or ValueError if the autostart configure fails.
+        Raise ModelError or ValueError if the autostart configure fails, ParameterException if a
+        parameter has the wrong type or is out of its range.
         """
         super().__init__('planner', **kwargs)
         self._refuse_impossible_transitions()
-        self.model = self._declare('model', default_model(), MODEL_ABOUT) or default_model()
-        self.speaker = self._declare('speaker', '', SPEAKER_ABOUT)
-        self.threads = self._declare('threads', *THREADS)
-        autostart = self._declare('autostart', *AUTOSTART)
-        self.settings = Settings(**{name: self._declare(name, default, about)
-                                    for name, (default, about) in Settings.descriptions().items()})
+        values = {name: self._declare(name, *rest) for name, *rest in declared()}
+        autostart = values['autostart']
+        self.settings = Settings(**{name: values[name] for name in Settings.descriptions()})
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.model = self.speaker = self.speaker_folder = ''   # read by configure
+        self._spoken = None      # the speaker's (model, vocabulary) once beam decoding loaded it, or
+        #                          False: the default speaker does not fit the model
         self.planner = self.policy = None
         self.active, self.served, self.failure = False, 0, None
         self.steps = StepTimer()
@@ -150,12 +192,10 @@ class PlannerNode(LifecycleNode):
             self.get_logger().info('unconfigured (autostart false): waiting for configure')
         self._raise = False
 
-    def _declare(self, name, default, about):
-        """Declare a read-only parameter; a text one takes any value as its text (``as_text``)."""
-        text = isinstance(default, str)
-        descriptor = ParameterDescriptor(description=about, read_only=True, dynamic_typing=text)
-        value = self.declare_parameter(name, default, descriptor).value
-        return as_text(value) if text else value
+    def _declare(self, name, default, about, when, limits):
+        """Declare a parameter (``descriptor``); return its value as the planner takes it (``typed``)."""
+        described = descriptor(default, about, when, limits)
+        return typed(default, self.declare_parameter(name, default, described).value)
 
     def _refuse_impossible_transitions(self):
         """Answer ``success: false`` to a change_state transition the current state does not have.
@@ -184,18 +224,19 @@ class PlannerNode(LifecycleNode):
     def on_configure(self, state):
         """Load and warm the model and create the endpoints (FAILURE if the model or settings are bad)."""
         try:
-            if self.threads < 1:
-                raise ValueError(f'threads must be at least 1, not {self.threads}')
-            torch.set_num_threads(self.threads)
+            self.model = as_text(self.get_parameter('model').value) or default_model()
+            self.speaker = as_text(self.get_parameter('speaker').value)
+            self.speaker_folder = self.speaker or shipped_model(DEFAULT_SPEAKER)
+            threads = self.get_parameter('threads').value
+            torch.set_num_threads(threads)
             try:
                 policy = load_policy(self.model)
             except ModelError as e:
                 raise ModelError(f'{e}; set the model parameter (model:=DIR) to a folder of '
                                  'member-*.pt files, e.g. one written by law-nav train') from None
             warm(policy)
-            reranker = self._reranker(policy)
-            if self.settings.decode == 'beam':
-                decoding.warm(policy, reranker)
+            self._spoken = None   # not a speaker an earlier configure loaded
+            reranker = self._decoding(policy, self.settings, starts=True)
             self.planner = Planner(policy, self.settings, self._send_action, self._send_outcome,
                                    can_send=lambda: self.action_pub.get_subscription_count() > 0,
                                    log=self.get_logger().error, send_plan=self._send_plan,
@@ -215,30 +256,55 @@ class PlannerNode(LifecycleNode):
                            interface.subscription(self, String, interface.INSTRUCTION, self._on_instruction)]
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
-        spoken = f'speaker {self.speaker_folder}' if reranker else 'no speaker'
         self.get_logger().info(f'ready: model {self.model} ({policy.model.members} members, '
-                               f'{training_maps(policy.meta)}), {spoken}, {self.planner.language.name} '
-                               f'instructions (lang {policy.lang}), '
-                               f'{count(self.threads, "torch thread")}; {shown}')
+                               f'{training_maps(policy.meta)}), {self._spoken_by(reranker)}, '
+                               f'{self.planner.language.name} instructions (lang {policy.lang}), '
+                               f'{count(threads, "torch thread")}; {shown}')
         return SUCCESS
 
-    def _reranker(self, policy):
-        """The speaker's ``decoding.Rerank`` for ``policy``, or None (greedy, speaker none, no default).
+    def _decoding(self, policy, settings, starts):
+        """The reranker for ``settings`` (``_reranker``).
+
+        When beam decoding ``starts`` (configure, or a change from greedy), one warm-up search
+        first, so that no instruction pays for it.
+        """
+        reranker = self._reranker(policy, settings)
+        if starts and settings.decode == 'beam':
+            decoding.warm(policy, reranker)
+        return reranker
+
+    def _reranker(self, policy, settings):
+        """The speaker's ``decoding.Rerank`` for ``settings``, or None (greedy, speaker none, no default).
+
+        The speaker is loaded the first time beam decoding needs it (at configure, or when decode is
+        set to beam), then kept until cleanup; ModelError if its ``speaker_weight`` cannot be had.
+        """
+        if settings.decode != 'beam' or self.speaker == NO_SPEAKER:
+            return None
+        if self._spoken is None:
+            self._spoken = self._load_speaker(policy)
+        if not self._spoken:
+            return None
+        return decoding.Rerank(*self._spoken, decoding.speaker_weights(self.speaker_folder,
+                                                                       settings.speaker_weight))
+
+    def _load_speaker(self, policy):
+        """The speaker's (model, vocabulary) for ``policy``, or False if the default one does not fit it.
 
         A speaker that was asked for and cannot be used is a ModelError; the default speaker is used
         only if it fits the model (a line says why not).
         """
-        self.speaker_folder = self.speaker or shipped_model(DEFAULT_SPEAKER)
-        if self.settings.decode != 'beam' or self.speaker == NO_SPEAKER:
-            return None
         try:
-            return decoding.load_reranker(self.speaker_folder, self.settings.speaker_weight, policy.meta)
+            return decoding.load_speaker(self.speaker_folder, policy.meta)
         except ModelError as e:
             if self.speaker:
                 raise ModelError(f'speaker {self.speaker}: {e}; set speaker:=DIR to a speaker of the '
                                  f"model's fold, or speaker:={NO_SPEAKER}") from None
             self.get_logger().info(f'no speaker: the default speaker does not fit this model ({e})')
-            return None
+            return False
+
+    def _spoken_by(self, reranker):
+        return f'speaker {self.speaker_folder}' if reranker else 'no speaker'
 
     def on_activate(self, state):
         """Serve instructions."""
@@ -276,7 +342,7 @@ class PlannerNode(LifecycleNode):
     def _free(self):
         if self.planner is not None:
             self.planner.close()
-        self.active, self.planner, self.policy = False, None, None
+        self.active, self.planner, self.policy, self._spoken = False, None, None, None
         self._destroy_endpoints()
 
     def _destroy_endpoints(self):
@@ -284,6 +350,48 @@ class PlannerNode(LifecycleNode):
             (self.destroy_publisher if hasattr(endpoint, 'publish') else
              self.destroy_subscription)(endpoint)
         self._endpoints = []
+
+    # -- parameters --------------------------------------------------------------------------
+    def _on_set_parameters(self, parameters):
+        """Apply a change of parameters (``_change``), or refuse it with the reason."""
+        try:
+            self._change(parameters)
+        except (ModelError, ValueError) as e:
+            self.get_logger().warning(f'parameters refused: {e}')
+            return SetParametersResult(successful=False, reason=str(e))
+        return SetParametersResult(successful=True)
+
+    def _change(self, parameters):
+        """Check a change of parameters and apply it; ValueError or ModelError (nothing changes) if bad.
+
+        The settings apply to the instructions that arrive after the change; a configured planner
+        checks them as configure does, loading the world and, for decode beam, the speaker. A
+        parameter configure reads may change only while the planner is unconfigured.
+        """
+        unset = ', '.join(p.name for p in parameters if p.type_ == Parameter.Type.NOT_SET)
+        if unset:
+            raise ValueError(f'{unset}: a planner parameter cannot be unset (undeclared)')
+        held = ', '.join(p.name for p in parameters
+                         if self.describe_parameter(p.name).additional_constraints == CONFIGURE_TIME)
+        state = self._state_machine.current_state[1]
+        if held and state in TO_UNCONFIGURED:
+            raise ValueError(f'{held}: read by configure, and the planner is {state}: to change it, '
+                             f'{TO_UNCONFIGURED[state]}, set it, then configure and activate')
+        known = Settings.descriptions()
+        changed = {p.name: typed(known[p.name][0], p.value) for p in parameters if p.name in known}
+        if not changed:
+            return
+        settings = replace(self.settings, **changed)
+        if self.planner is None:
+            loaded_worlds(settings)   # checked now; configure takes them
+            spoken = ''
+        else:
+            reranker = self._decoding(self.planner.policy, settings, starts=self.settings.decode != 'beam')
+            self.planner.change(settings, reranker)
+            spoken = f'; {self._spoken_by(reranker)}' if settings.decode == 'beam' else ''
+        self.settings = settings
+        shown = ', '.join(f'{name} {value!r}' for name, value in changed.items())
+        self.get_logger().info(f'set {shown}: for the instructions that arrive from now on{spoken}')
 
     # -- topics ------------------------------------------------------------------------------
     def _on_observation(self, msg):

@@ -4,6 +4,9 @@ import signal
 import sys
 from contextlib import contextmanager
 
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+
 from helpers.processes import sim_process
 from law_nav.ros.planner_client import PlannerClient, planner_client
 
@@ -82,6 +85,37 @@ def waiting_on_a(c, sim, seq):
     with paused(sim):
         first_action_of(c, 'go forward', 'A', min_seq=seq)
         yield
+
+
+class PlannerParameters:
+    """The planner's parameter services, called by a real rclpy AsyncParameterClient of client ``c``."""
+
+    def __init__(self, c):
+        self.c, self.client = c, AsyncParameterClient(c, 'planner')
+        c.spin_until(self.client.services_are_ready, 'planner parameter services', TIMEOUT)
+
+    def set(self, **values):
+        """Set parameters one by one (set_parameters; None unsets): {name: (successful, reason)}."""
+        future = self.client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        results = self.c.call(future, 'set_parameters response', TIMEOUT).results
+        return {k: (r.successful, r.reason) for k, r in zip(values, results)}
+
+    def set_atomically(self, **values):
+        """Set parameters in one atomic call (set_parameters_atomically): (successful, reason)."""
+        future = self.client.set_parameters_atomically([Parameter(k, value=v) for k, v in values.items()])
+        result = self.c.call(future, 'set_parameters_atomically response', TIMEOUT).result
+        return result.successful, result.reason
+
+    def get(self, *names):
+        """{name: value} of the planner's parameters ``names``."""
+        values = self.c.call(self.client.get_parameters(list(names)), 'get_parameters response', TIMEOUT)
+        return {name: parameter_value_to_python(v) for name, v in zip(names, values.values)}
+
+    def describe(self, *names):
+        """{name: ParameterDescriptor} of the planner's parameters ``names``."""
+        found = self.c.call(self.client.describe_parameters(list(names)), 'describe_parameters response',
+                            TIMEOUT)
+        return {d.name: d for d in found.descriptors}
 
 
 def only_one_sim(c):
