@@ -274,7 +274,7 @@ def cells(plan):
 
 def test_greedy_decoding_publishes_no_plan():
     plans = []
-    with running(walker()) as (_, _, c):
+    with running(walker(), 'decode:=greedy') as (_, _, c):
         plan = c.create_subscription(Path, 'plan', plans.append, profile(EVERY_OBSERVATION))
         c.spin_until(lambda: plan.get_publisher_count() > 0, "the planner's /plan", TIMEOUT)
         out = c.instruct('go forward', TIMEOUT)

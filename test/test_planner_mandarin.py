@@ -62,6 +62,6 @@ def test_english_to_a_mandarin_model_says_the_model_expects_mandarin_as_document
     _, c = graph
     out = c.instruct(DEMO_INSTRUCTION, TIMEOUT)
     assert out['status'] in ('stopped', 'max_steps') and out['sentences'] == 2
-    documented = re.search(r"; 12 words unknown to the model: [^`]*\(lang zh\)",
+    documented = re.search(r"; 11 words unknown to the model: [^`]*\(lang zh\)",
                            (REPO / 'msg_docs' / 'outcome.md').read_text()).group(0)
     assert out['reason'].endswith(documented)

@@ -224,6 +224,7 @@ class PlannerNode(LifecycleNode):
     def on_configure(self, state):
         """Load and warm the model and create the endpoints (FAILURE if the model or settings are bad)."""
         try:
+            loaded_worlds(self.settings)   # bad settings fail before the model and the speaker load
             self.model = as_text(self.get_parameter('model').value) or default_model()
             self.speaker = as_text(self.get_parameter('speaker').value)
             self.speaker_folder = self.speaker or shipped_model(DEFAULT_SPEAKER)

@@ -31,7 +31,15 @@ def warm_up(c):
 
 @contextmanager
 def planner_process(model, *params):
-    """Run a planner on ``model`` with ``-p name:=value`` parameters; interrupt it afterwards."""
+    """Run a planner on ``model`` with ``-p name:=value`` parameters; interrupt it afterwards.
+
+    Without ``decode:=...`` among ``params`` it decodes greedily, not by the planner's default (beam):
+    the tests' hand-set and tiny models are made to walk step by step (beam search prefers their
+    stop at once, test_hand_model), and the tests expect what greedy.follow does. The planner's own
+    defaults are pinned by test_planner_defaults and the demo tests.
+    """
+    if not any(p.startswith('decode:=') for p in params):
+        params = ('decode:=greedy', *params)
     with sim_process(f'model:={model}', *params, command=PLANNER) as planner:
         yield planner
 
