@@ -1,7 +1,7 @@
 """The planner as a managed node, /plan and /diagnostics: lifecycle services over real DDS."""
 import math
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from helpers import graph
 from helpers.graph import (
     AT_WALL,
@@ -14,58 +14,17 @@ from helpers.graph import (
     planner_process,
     running,
 )
+from helpers.lifecycle import Lifecycle
 from helpers.models import walker
 from helpers.processes import sim_process
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState, GetState
 from nav_msgs.msg import Path
 from std_msgs.msg import String
 
 from law_nav.ros.planner_client import planner_client
 from law_nav.wire import STATUSES
-from law_nav_sim.interface import DIAGNOSTICS_QOS, EVERY_OBSERVATION, LATCHED, profile
+from law_nav_sim.interface import EVERY_OBSERVATION, LATCHED, profile
 from law_nav_sim.world import DEMO_WORLD
-
-
-class Lifecycle:
-    """The planner's lifecycle services and its /diagnostics, from a PlannerClient."""
-
-    def __init__(self, c):
-        self.c, self.diagnostics, self.messages = c, [], []   # planner statuses, their arrays
-        self.change = c.create_client(ChangeState, '/planner/change_state')
-        self.get = c.create_client(GetState, '/planner/get_state')
-        c.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics, profile(DIAGNOSTICS_QOS))
-        c.spin_until(lambda: self.change.service_is_ready() and self.get.service_is_ready(),
-                     'lifecycle services', TIMEOUT)
-
-    def _on_diagnostics(self, msg):
-        if mine := [s for s in msg.status if s.name == 'planner']:
-            self.diagnostics += mine
-            self.messages.append(msg)
-
-    def state(self):
-        return self.c.call(self.get.call_async(GetState.Request()), 'get_state', TIMEOUT).current_state.label
-
-    def transition(self, transition):
-        request = ChangeState.Request()
-        request.transition.id = transition
-        return self.c.call(self.change.call_async(request), 'change_state', TIMEOUT).success
-
-    def status(self):
-        """The level and values of the next planner /diagnostics status."""
-        seen = len(self.diagnostics)
-        self.c.spin_until(lambda: len(self.diagnostics) > seen, 'planner /diagnostics', TIMEOUT)
-        return self.latest()
-
-    def latest(self):
-        status = self.diagnostics[-1]
-        return status.level, {kv.key: kv.value for kv in status.values}
-
-    def until(self, **values):
-        """Wait until the latest planner /diagnostics status has ``values``; return its level and values."""
-        self.c.spin_until(lambda: self.diagnostics and values.items() <= self.latest()[1].items(),
-                          f'planner /diagnostics with {values}', TIMEOUT)
-        return self.latest()
 
 
 def served(c):

@@ -21,8 +21,9 @@ def test_installed_planner_uses_the_installed_default_model(tmp_path):
     planner = install / 'lib' / 'law_nav' / 'planner'
     installed_model = install / 'share' / 'law_nav' / 'models' / 'default'
     assert planner.is_file() and (installed_model / 'member-00.pt').is_file()
-    with sim_process(), sim_process(command=[str(planner)], env=sourced_env(tmp_path)) as node, \
-            client() as c:
+    # the walker walks step by step: greedy
+    installed = sim_process('decode:=greedy', command=[str(planner)], env=sourced_env(tmp_path))
+    with sim_process(), installed as node, client() as c:
         out = c.instruct('go forward', TIMEOUT)
         assert (out['status'], out['actions'], out['final_pose']) == ('stopped', WALK, AT_WALL)
         assert f'ready: model {installed_model} (2 members, ' in node.output()

@@ -6,10 +6,10 @@ import time
 from conftest import REPO
 from helpers import graph
 from helpers.graph import PATIENT, TIMEOUT, PlannerParameters, paused, running
+from helpers.lifecycle import Lifecycle
 from helpers.models import reader, walker, wanderer
 from lifecycle_msgs.msg import Transition
 from nav_msgs.msg import Path
-from test_planner_lifecycle import Lifecycle
 
 from law_nav import decoding, greedy
 from law_nav.checkpoint import load_policy
