@@ -5,16 +5,17 @@ from glob import glob
 from setuptools import setup
 
 PACKAGE = 'law_nav'
-NODES = {'sim': 'law_nav_sim.sim_node:main', 'planner': 'law_nav.ros.planner_node:main',
-         'recorder': 'law_nav.ros.recorder_node:main'}
+NODES = {'sim': 'law_nav_sim.entry:sim', 'planner': 'law_nav.ros.entry:planner',
+         'recorder': 'law_nav.ros.entry:recorder'}   # each says what to install if ROS 2 is missing
 # colcon runs `setup.py install` (or `develop`), and setup.cfg puts the scripts into lib/law_nav/,
 # where `ros2 run law_nav sim` looks. pip builds a wheel instead, whose scripts land in the
 # environment's bin/: there the nodes get names that cannot clash with other programs.
 ROS_LAYOUT = bool({'install', 'develop'} & set(sys.argv[1:]))
 # What the code imports, by PyPI name (requirements.txt pins the exact versions of the venv).
 # rclpy and the message packages come from the ROS 2 install; without one, the `ros` extra
-# brings the Jazzy wheels from PyPI.
-REQUIRES = ['torch>=2.13', 'numpy>=2', 'rosbags>=0.11', 'mcap>=1.1', 'ruamel.yaml>=0.18', 'tqdm>=4.66',
+# brings the Jazzy wheels from PyPI. torch is pinned as in requirements.txt (2.13.0: the CPU build
+# here; a newer one pulls CUDA wheels of several GB).
+REQUIRES = ['torch==2.13.0', 'numpy>=2', 'rosbags>=0.11', 'mcap>=1.1', 'ruamel.yaml>=0.18', 'tqdm>=4.66',
             'matplotlib>=3.8']
 ROS_WHEELS = ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-std-msgs', 'ros-jazzy-common-interfaces',
               'ros-jazzy-std-srvs']

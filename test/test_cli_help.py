@@ -1,8 +1,11 @@
 """Every ``law-nav`` command's --help: each option has a description and shows its default."""
 import argparse
 import importlib
+import subprocess
+import sys
 
 import pytest
+from conftest import REPO
 
 from law_nav import cli
 from law_nav.options import HelpFormatter
@@ -50,3 +53,25 @@ def test_help_shows_no_rest_code_marks(monkeypatch):
         text = parser.format_help()
         assert '``' not in text, command
     assert 'ros2 launch law_nav law_nav.launch.py needs the launch packages' in parsers['up'].format_help()
+
+
+WITHOUT_ROS = ('import sys; sys.modules["rclpy"] = None   # as if ROS 2 were not installed\n'
+               'from {module} import {function}; sys.argv = ["{prog}", "--help"]\n'
+               'sys.exit({function}({args}))')
+
+
+@pytest.mark.parametrize('module, function, args, prog', [
+    ('law_nav.cli', 'main', "['demo', '--help']", 'law-nav demo'),
+    ('law_nav_sim.entry', 'sim', '', 'sim'),
+    ('law_nav.ros.entry', 'planner', '', 'planner'),
+    ('law_nav.ros.entry', 'recorder', '', 'recorder'),
+])
+def test_without_ros_a_command_says_what_to_install_in_one_line(module, function, args, prog):
+    done = subprocess.run([sys.executable, '-c', WITHOUT_ROS.format(module=module, function=function,
+                                                                     args=args, prog=prog)],
+                          capture_output=True, text=True, timeout=120, cwd=REPO)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.splitlines() == [f"{prog}: rclpy is missing: install ROS 2 Jazzy's Python "
+                                        "packages: pip install 'law_nav[ros]' (the Jazzy wheels from "
+                                        'PyPI), or source a ROS 2 Jazzy install (source '
+                                        '/opt/ros/jazzy/setup.bash)'], done.stderr

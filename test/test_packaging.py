@@ -81,6 +81,7 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
                     'print(*m.requires("law_nav"), sep="\\n")']).split('\n')
     for needed in ('torch', 'numpy', 'rosbags', 'mcap', 'ruamel.yaml', 'tqdm'):
         assert any(r.startswith(needed) for r in requires), (needed, requires)
+    assert 'torch==2.13.0' in requires   # as requirements.txt: not a newer (CUDA) build
     installed = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}   # the venv's copy only
     env = dict(installed, AMENT_PREFIX_PATH=str(venv))
     assert run([str(python), '-c', ROS_RUN], env=env).strip() == str(venv / 'lib/law_nav/sim')

@@ -8,6 +8,7 @@ import importlib
 import sys
 
 from law_nav.model_files import ModelError
+from law_nav_sim.entry import is_ros, missing_ros
 from law_nav_sim.world import WorldError
 
 COMMANDS = {
@@ -49,7 +50,13 @@ def main(argv=None):
         print(usage(), file=sys.stdout if argv and argv[0] in ('-h', '--help') else sys.stderr)
         return 0 if argv and argv[0] in ('-h', '--help') else 2
     prog = f'law-nav {argv[0]}'
-    module = importlib.import_module(COMMANDS[argv[0]][0])
+    try:
+        module = importlib.import_module(COMMANDS[argv[0]][0])
+    except ModuleNotFoundError as e:   # a command that runs nodes, without ROS 2 installed
+        if not is_ros(e.name):
+            raise
+        print(missing_ros(prog, e), file=sys.stderr)
+        return 1
     try:
         return module.main(argv[1:], prog=prog) or 0
     except (WorldError, ModelError) as e:   # bad input, e.g. no corpus at LAW_NAV_DATA
