@@ -6,6 +6,7 @@ import sys
 
 import pytest
 from conftest import REPO
+from helpers.processes import LAW_NAV
 
 from law_nav import cli
 from law_nav.options import HelpFormatter
@@ -75,3 +76,12 @@ def test_without_ros_a_command_says_what_to_install_in_one_line(module, function
                                         "packages: pip install 'law_nav[ros]' (the Jazzy wheels from "
                                         'PyPI), or source a ROS 2 Jazzy install (source '
                                         '/opt/ros/jazzy/setup.bash)'], done.stderr
+
+
+@pytest.mark.parametrize('verb', ['demo', 'up'])
+@pytest.mark.parametrize('folder, reason', [('/nonexistent', 'model folder /nonexistent does not exist'),
+                                            ('test', 'no member-*.pt model files in test')])
+def test_a_bad_model_is_refused_before_any_node_starts(verb, folder, reason):
+    done = subprocess.run(LAW_NAV + [verb, '--model', folder], capture_output=True, text=True, timeout=60,
+                          cwd=REPO)
+    assert (done.returncode, done.stdout, done.stderr) == (1, '', f'law-nav {verb}: {reason}\n')

@@ -77,9 +77,8 @@ def test_demo_exits_0_when_the_planner_runs_out_of_steps_and_1_when_it_rejects(d
 
 def test_demo_with_a_missing_model_fails_cleanly(domain, tmp_path):
     done = run_demo('--model', str(tmp_path), domain=domain)
-    assert done.returncode == 1
-    assert 'the planner exited with status 1' in done.stderr and 'no member-*.pt' in done.stderr
-    assert 'Traceback' not in done.stderr and 'Exception' not in done.stderr
+    assert (done.returncode, done.stderr) == (1, f'law-nav demo: no member-*.pt model files in {tmp_path}\n')
+    assert 'starting the sim' not in done.stdout   # refused before any node starts
     assert leftovers(domain) == []
 
 

@@ -5,6 +5,7 @@ import os
 
 from law_nav import demo as library
 from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS, describe, model_lang, run, scenario
+from law_nav.model_files import member_files
 from law_nav.options import HelpFormatter
 from law_nav.ros.processes import interrupt_on_signals, isolate
 from law_nav_sim.world import WorldError
@@ -27,6 +28,8 @@ def main(argv=None, prog='law-nav demo'):
     parser.add_argument('--json', action='store_true',
                         help='print the outcome as one JSON object on the last line')
     args = parser.parse_args(argv)
+    if args.model:
+        member_files(args.model)   # a bad folder is refused before any node starts (ModelError)
     try:
         world, start, text = scenario(args.world, args.start, args.instruction, model_lang(args.model))
     except WorldError as e:

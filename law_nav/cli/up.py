@@ -4,6 +4,7 @@ import os
 import sys
 
 from law_nav import up as library
+from law_nav.model_files import member_files
 from law_nav.options import HelpFormatter
 from law_nav.ros.processes import interrupt_on_signals
 from law_nav.up import up
@@ -24,6 +25,8 @@ def main(argv=None, prog='law-nav up'):
     parser.add_argument('--autostart', action=argparse.BooleanOptionalAction, default=True,
                         help='configure and activate the planner at start-up (lifecycle)')
     args = parser.parse_args(argv)
+    if args.model:
+        member_files(args.model)   # a bad folder is refused before any node starts (ModelError)
     params = [f'decode:={args.decode}', f'autostart:={str(args.autostart).lower()}'] + \
         ([f'model:={args.model}'] if args.model else [])
     print(f'{prog}: sim (world {args.world}, start {args.start}) and planner (decode {args.decode}) '
