@@ -56,20 +56,26 @@ class WorldError(ValueError):
     """A world that cannot be found or read."""
 
 
-# The corpus when LAW_NAV_DATA is not set: shared/sail beside the law_nav checkout (the folder that
-# holds law_nav_sim/), found from this file, never from the working directory.
-DEFAULT_CORPUS = Path(__file__).resolve().parents[2] / 'shared' / 'sail'
+# The corpus when LAW_NAV_DATA is not set: shared/sail beside the law_nav source checkout (the
+# folder with package.xml that holds law_nav_sim/; an editable or symlinked install is one), found
+# from this file, never from the working directory. An installed copy has no default.
+CHECKOUT = Path(__file__).resolve().parents[1]
+POINT_AT_CORPUS = ('Point LAW_NAV_DATA at the folder that holds maps/chen_mooney/ and '
+                   'instructions/chen_mooney/; `law-nav corpus check` lists what is missing, README.md '
+                   'says where to get it.')
+DEFAULT_CORPUS = CHECKOUT.parent / 'shared' / 'sail' if (CHECKOUT / 'package.xml').is_file() else None
 
 
 def data_root():
     """Return the SAIL corpus folder: ``$LAW_NAV_DATA``, else ``DEFAULT_CORPUS``.
 
     The default does not depend on the working directory: it is ``../shared/sail`` seen from the
-    checkout (or from the folder an installed package lives in, where it is usually missing, and
-    the error says to set LAW_NAV_DATA).
+    checkout. An installed law_nav (colcon, pip) has none: WorldError says to set LAW_NAV_DATA.
     """
     if 'LAW_NAV_DATA' in os.environ:
         return Path(os.environ['LAW_NAV_DATA'])
+    if DEFAULT_CORPUS is None:
+        raise WorldError(f'no SAIL corpus: {corpus_source()}. {POINT_AT_CORPUS}')
     return DEFAULT_CORPUS
 
 
@@ -77,14 +83,14 @@ def corpus_source():
     """Where the corpus folder comes from, for error messages."""
     if 'LAW_NAV_DATA' in os.environ:
         return f'LAW_NAV_DATA is {os.environ["LAW_NAV_DATA"]!r}'
+    if DEFAULT_CORPUS is None:
+        return 'LAW_NAV_DATA is not set, and an installed law_nav has no default corpus'
     return f'LAW_NAV_DATA is not set, so the default {DEFAULT_CORPUS} (beside the checkout) is used'
 
 
 def missing_corpus_message(path):
     """Explain what to do when a corpus file is not where it should be."""
-    return (f'SAIL corpus file not found: {path} ({corpus_source()}). Point LAW_NAV_DATA at the '
-            'folder that holds maps/chen_mooney/ and instructions/chen_mooney/; '
-            '`law-nav corpus check` lists what is missing, README.md says where to get it.')
+    return f'SAIL corpus file not found: {path} ({corpus_source()}). {POINT_AT_CORPUS}'
 
 
 class World:

@@ -85,18 +85,18 @@ def test_the_default_corpus_is_found_from_the_checkout_not_the_working_directory
     assert [f['ok'] for f in report['files'] if f['path'].endswith('map-grid.xml')] == [True]
 
 
-def test_a_package_with_no_corpus_beside_it_says_to_set_law_nav_data(tmp_path):
-    """Installed away from a checkout (here: a copy of law_nav_sim), the default is missing and the
-    error names LAW_NAV_DATA and the folder that was tried."""
-    shutil.copytree(REPO / 'law_nav_sim', tmp_path / 'site' / 'law_nav_sim',
-                    ignore=shutil.ignore_patterns('__pycache__'))
-    env = without_corpus_setting(PYTHONPATH=str(tmp_path / 'site'))
-    done = subprocess.run([sys.executable, '-c', LOAD], capture_output=True, text=True, timeout=120,
-                          cwd=tmp_path, env=env)
-    default = tmp_path / 'shared' / 'sail'
-    assert done.returncode == 1 and done.stdout.splitlines() == [str(default)]
+def test_an_installed_copy_has_no_default_corpus_and_says_to_set_law_nav_data(tmp_path):
+    """The packages as an install lays them out (site-packages: no package.xml beside them), with a
+    ../shared/sail that would be the checkout's default: it is not read, and the error says what to do."""
+    site = tmp_path / 'lib' / 'python3.11' / 'site-packages'
+    shutil.copytree(REPO / 'law_nav_sim', site / 'law_nav_sim', ignore=shutil.ignore_patterns('__pycache__'))
+    (tmp_path / 'lib' / 'python3.11' / 'shared' / 'sail' / 'maps').mkdir(parents=True)   # not a default
+    load = ('import sys\nfrom law_nav_sim.world import WorldError, load_world\n'
+            'try:\n    load_world("grid")\nexcept WorldError as e:\n    sys.exit(str(e))\n')
+    done = subprocess.run([sys.executable, '-c', load], capture_output=True, text=True, timeout=120,
+                          cwd=tmp_path, env=without_corpus_setting(PYTHONPATH=str(site)))
+    assert done.returncode == 1 and done.stdout == ''
     assert done.stderr.strip() == (
-        f'SAIL corpus file not found: {default}/maps/chen_mooney/map-grid.xml (LAW_NAV_DATA is not '
-        f'set, so the default {default} (beside the checkout) is used). Point LAW_NAV_DATA at the '
-        'folder that holds maps/chen_mooney/ and instructions/chen_mooney/; `law-nav corpus check` '
-        'lists what is missing, README.md says where to get it.')
+        'no SAIL corpus: LAW_NAV_DATA is not set, and an installed law_nav has no default corpus. '
+        'Point LAW_NAV_DATA at the folder that holds maps/chen_mooney/ and instructions/chen_mooney/; '
+        '`law-nav corpus check` lists what is missing, README.md says where to get it.')
