@@ -32,12 +32,22 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from ruamel.yaml import YAML, YAMLError
 
-from law_nav_sim.interface import ACTION, EPISODE, EPISODE_END, INSTRUCTION, OBSERVATION, OUTCOME, POSE
+from law_nav_sim.interface import (
+    ACTION,
+    EPISODE,
+    EPISODE_END,
+    INSTRUCTION,
+    OBSERVATION,
+    OUTCOME,
+    POSE,
+    RVIZ_TOPICS,
+)
 
-# topic -> (type, latched, depth): the QoS their publishers offer (law_nav_sim.interface), recorded
-# in metadata.yaml. Latched topics are reliable + transient local; the others reliable + volatile.
+# topic -> (type, latched, depth): law_nav's topics, then the RViz ones (a bag replays into RViz), with
+# the QoS their publishers offer (law_nav_sim.interface), recorded in metadata.yaml so that a player
+# offers the same. Latched topics are reliable + transient local; the others reliable + volatile.
 TOPICS = {f'/{t.name}': (t.type, t.qos.latched, t.qos.depth)
-          for t in (EPISODE, INSTRUCTION, OBSERVATION, POSE, ACTION, EPISODE_END, OUTCOME)}
+          for t in (EPISODE, INSTRUCTION, OBSERVATION, POSE, ACTION, EPISODE_END, OUTCOME, *RVIZ_TOPICS)}
 STORAGES = {'mcap': (StoragePlugin.MCAP, '.mcap'), 'sqlite3': (StoragePlugin.SQLITE3, '.db3')}
 PARTIAL = '.partial'   # storage files being written, inside the bag directory
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

@@ -57,6 +57,8 @@ RESET = 'reset'          # the sim's std_srvs/srv/Trigger service
 SIM_NODE = 'sim'         # the sim node's name (its parameters: world, start)
 TOPICS = {t.name: t for t in (ACTION, OBSERVATION, POSE, EPISODE_END, MAP_MARKERS, ROBOT_POSE, PATH,
                               DIAGNOSTICS, INSTRUCTION, OUTCOME, PLAN, EPISODE)}
+# the standard messages for RViz (msg_docs/rviz.md) and the diagnostics tools, from the sim and the planner
+RVIZ_TOPICS = (MAP_MARKERS, ROBOT_POSE, PATH, PLAN, DIAGNOSTICS)
 DEFAULT_WORLD = 'demo'
 DEFAULT_START = [0, 0, 90]   # the demo world's sofa corner, facing east along the blue hall
 

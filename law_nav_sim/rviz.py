@@ -14,14 +14,10 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from law_nav_sim import palette
+from law_nav_sim.interface import RVIZ_TOPICS
 
 FRAME = 'map'
-# topic: message type, as RViz and `ros2 topic` name it
-TOPICS = {'/map_markers': 'visualization_msgs/msg/MarkerArray',
-          '/robot_pose': 'geometry_msgs/msg/PoseStamped',
-          '/path': 'nav_msgs/msg/Path',
-          '/plan': 'nav_msgs/msg/Path',
-          '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+TOPICS = {f'/{t.name}': t.type for t in RVIZ_TOPICS}   # topic: message type, as RViz and `ros2 topic` name it
 FLOOR_COLOURS = {floor: palette.rgb(colour) for floor, colour in palette.FLOOR_COLOURS.items()}   # hall RGB
 WALL_COLOURS = {'butterfly': (1.00, 0.55, 0.00), 'fish': (0.00, 0.75, 0.75),
                 'tower': (0.15, 0.15, 0.15)}

@@ -3,16 +3,46 @@ import sqlite3
 
 import pytest
 import rclpy
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Pose2D
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader
 from std_msgs.msg import String
 
 from law_nav import bag
+from law_nav.ros.recorder_node import message_class
+from law_nav_sim import rviz
+from law_nav_sim.episode import load
 from law_nav_sim.interface import POSE2D, STRING
+from law_nav_sim.world import Pose
+
+
+def sample_message(msgtype, topic, i):
+    """Message ``i`` of ``topic``: a String or Pose2D of its own, or an RViz message as the nodes make it."""
+    stamp = Time(sec=i)
+    if msgtype == STRING:
+        return String(data=f'{topic} {i} ✓')
+    if msgtype == POSE2D:
+        return Pose2D(x=float(i), y=2.0, theta=1.5)
+    if topic == '/map_markers':
+        return rviz.map_markers(load('demo'), stamp)
+    if topic == '/robot_pose':
+        return rviz.pose_stamped(Pose(i, 2, 90), stamp)
+    if topic == '/diagnostics':
+        return rviz.diagnostics(stamp, 'sim', 'ok', f'{i} ✓', {'episode': i})
+    return rviz.path([Pose(0, 0, 90), Pose(i, 0, 90)], stamp)   # /path, /plan
+
+
+def summary(msg):
+    """What tells the sample messages apart, in rclpy's classes and in rosbags' alike."""
+    if hasattr(msg, 'data'):
+        return msg.data
+    if hasattr(msg, 'theta'):
+        return msg.x
+    return (msg.markers[0].header if hasattr(msg, 'markers') else msg.header).stamp.sec
 
 
 def sample():
@@ -20,9 +50,7 @@ def sample():
     out = []
     for i in range(2):
         for topic, (msgtype, _, _) in bag.TOPICS.items():
-            msg = Pose2D(x=float(i), y=2.0, theta=1.5) if msgtype == POSE2D \
-                else String(data=f'{topic} {i} ✓')
-            out.append((topic, 1_000 + 10 * len(out), msg))
+            out.append((topic, 1_000 + 10 * len(out), sample_message(msgtype, topic, i)))
     return out
 
 
@@ -41,14 +69,15 @@ def test_split_bag_reads_back_byte_for_byte_and_appends(tmp_path, storage):
     half = len(messages) // 2
     write(path, storage, messages[:half], split_every=3)
     write(path, storage, messages[half:], split_every=100)   # a second run appends one file
+    per_file = [3] * (half // 3) + [half % 3] * (half % 3 > 0) + [len(messages) - half]
     suffix = bag.STORAGES[storage][1]
-    files = [f'run_{i}{suffix}' for i in range(4)]
+    files = [f'run_{i}{suffix}' for i in range(len(per_file))]
     assert sorted(p.name for p in path.iterdir()) == sorted(files + ['metadata.yaml'])
 
     info = bag.read_metadata(path)
     assert info['version'] == 9 and info['storage_identifier'] == storage
     assert info['relative_file_paths'] == files == [f['path'] for f in info['files']]
-    assert [f['message_count'] for f in info['files']] == [3, 3, 1, 7]
+    assert [f['message_count'] for f in info['files']] == per_file
     assert info['message_count'] == len(messages)
     assert info['starting_time']['nanoseconds_since_epoch'] == messages[0][1]
     assert info['duration']['nanoseconds'] == messages[-1][1] - messages[0][1]
@@ -58,14 +87,20 @@ def test_split_bag_reads_back_byte_for_byte_and_appends(tmp_path, storage):
         meta = t['topic_metadata']
         assert meta['type'] == bag.TOPICS[meta['name']][0] and meta['serialization_format'] == 'cdr'
         assert meta['type_description_hash'].startswith('RIHS01_')
-        [qos] = meta['offered_qos_profiles']
-        assert qos['durability'] == ('transient_local' if bag.TOPICS[meta['name']][1] else 'volatile')
+        [qos] = meta['offered_qos_profiles']   # as the publishers offer it (law_nav_sim.interface)
+        _, latched, depth = bag.TOPICS[meta['name']]
+        assert (qos['durability'], qos['depth']) == ('transient_local' if latched else 'volatile', depth)
 
     with Reader(path) as reader:
         raw = [(c.topic, t, bytes(d)) for c, t, d in reader.messages()]
-    assert raw == [(topic, t, serialize_message(msg)) for topic, t, msg in messages]
-    decoded = [(topic, t, m.data if topic != '/pose' else m.x) for topic, t, m in bag.messages(path)]
-    assert decoded == [(topic, t, msg.data if topic != '/pose' else msg.x) for topic, t, msg in messages]
+    assert [(topic, t) for topic, t, _ in raw] == [(topic, t) for topic, t, _ in messages]
+    for (topic, _, data), (_, _, msg) in zip(raw, messages):
+        written = serialize_message(msg)   # (float32 fields such as colours are rounded)
+        assert deserialize_message(data, type(msg)) == deserialize_message(written, type(msg)), topic
+        if isinstance(msg, (String, Pose2D)):   # rclpy leaves the alignment padding inside the RViz
+            assert data == written, topic       # messages uninitialised: their bytes differ there
+    decoded = [(topic, t, summary(m)) for topic, t, m in bag.messages(path)]
+    assert decoded == [(topic, t, summary(msg)) for topic, t, msg in messages]
     assert [m for m in bag.messages(path, ('/nothing',))] == []
 
     if storage == 'mcap':   # every file opens on its own with the mcap library's ROS 2 decoder
@@ -74,8 +109,8 @@ def test_split_bag_reads_back_byte_for_byte_and_appends(tmp_path, storage):
             with open(path / f, 'rb') as stream:
                 reader = make_reader(stream, decoder_factories=[DecoderFactory()])
                 seen += [(c.topic, m.log_time, d) for _, c, m, d in reader.iter_decoded_messages()]
-        assert [(topic, t) for topic, t, _ in seen] == [(topic, t) for topic, t, _ in messages]
-        assert [m.data for topic, _, m in seen if topic == '/outcome'] == ['/outcome 0 ✓', '/outcome 1 ✓']
+        assert [(topic, t, summary(m)) for topic, t, m in seen] == \
+            [(topic, t, summary(msg)) for topic, t, msg in messages]
 
 
 def test_a_hard_killed_writer_loses_only_its_open_file(tmp_path):
@@ -123,9 +158,9 @@ def live_type_hashes():
     try:
         node = rclpy.create_node('law_nav_type_hash', context=context)
         hashes = {}
-        for msgtype, cls in ((STRING, String), (POSE2D, Pose2D)):
+        for msgtype in {msgtype for msgtype, _, _ in bag.TOPICS.values()}:
             topic = f'/law_nav_hash_{msgtype.split("/")[-1].lower()}'
-            node.create_publisher(cls, topic, 1)
+            node.create_publisher(message_class(msgtype), topic, 1)
             [info] = node.get_publishers_info_by_topic(topic)
             hashes[msgtype] = str(info.topic_type_hash)
         node.destroy_node()

@@ -134,10 +134,11 @@ def assert_scores_like_evaluate(models, path, task, limit, tmp_path, maps=(HELD_
 def assert_one_block_per_episode(path):
     """Everything from one /episode message to the next belongs to that example (msg_docs/bag.md)."""
     blocks = []
-    for topic, _, msg in bag.messages(path):
+    for topic, _, msg in bag.messages(path, ('/episode', '/instruction', '/observation', '/action',
+                                             '/episode_end', '/outcome')):
         if topic == '/episode':
             blocks.append({'episode': json.loads(msg.data)})
-        elif blocks and topic != '/pose':
+        elif blocks:
             blocks[-1].setdefault(topic, []).append(msg.data if topic == '/action' else json.loads(msg.data))
     stopped = [b for b in blocks if [o['status'] for o in b.get('/outcome', [])] == ['stopped']]
     assert stopped
