@@ -4,8 +4,11 @@ The sim and the planner run as separate processes; each test map is followed by 
 models that never saw it (``DIR/<map>``, as ``law-nav evaluate`` decodes it). For each example, in
 ``law-nav evaluate``'s order, this process publishes the example on ``/episode``, resets the sim to
 its world and start pose, sends its sentences on ``/instruction`` and waits for the ``/outcome``.
-A recorder in this process writes every message on the recorded topics into the bag, and the
-next example starts only once the outcome is in it. ``law-nav score BAG`` scores the bag.
+A recorder in this process writes every message on the recorded topics (law_nav's, and the RViz
+ones, so that the bag replays into RViz) into the bag. The next example starts only once the
+outcome is in it, with the poses the sim sent with each observation; a planner's first example
+waits until the sim's latched messages and both nodes' ``/diagnostics`` are in it too.
+``law-nav score BAG`` scores the bag.
 
 Faults lose nothing already done: on Ctrl-C, SIGTERM, a planner or sim that dies, or an
 instruction that times out, the open storage file is finished and the run says what failed;
@@ -18,6 +21,7 @@ import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
@@ -29,7 +33,7 @@ from law_nav.ros.processes import PLANNER, SIM, Child, command, isolate, sim_par
 from law_nav.ros.recorder_node import Recorder
 from law_nav_sim.client import TIMEOUT
 from law_nav_sim.episode import pose_dict
-from law_nav_sim.interface import EPISODE, publisher
+from law_nav_sim.interface import EPISODE, PLANNER_NODE, SIM_NODE, publisher
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
 ANSWER = 120.0     # seconds for any single answer once running (the planner reports its own timeouts;
@@ -37,6 +41,8 @@ ANSWER = 120.0     # seconds for any single answer once running (the planner rep
 METADATA_KEY = 'law_nav.record'   # the run's settings (CONFIG) as JSON, in metadata.yaml's custom_data
 CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang', 'heading', 'reorient', 'speaker',
           'speaker_weight')   # a resumed run shares these
+WITH_OBSERVATION = ('/pose', '/robot_pose', '/path')   # the sim publishes one of each with every
+#                                                        /observation, just after it (SimNode._publish)
 DEFAULTS = {'lang': 'en', 'heading': 'convention', 'reorient': 'off'}   # what episodes recorded
                                                                          # before a key existed meant
 
@@ -83,12 +89,28 @@ class Tape:
     """What the recorder has written so far, as far as the run needs to know it."""
 
     def __init__(self, recorder):
-        """Follow the recorded ``/episode``, ``/observation``, ``/action`` and ``/outcome`` messages."""
+        """Follow the recorded ``/episode``, ``/observation``, ``/action``, ``/outcome``, ``/diagnostics``."""
         self.episodes, self.outcomes, self.observation, self.stops = set(), {}, {}, 0
+        self.reports = {}   # node name: the values of its latest recorded /diagnostics status
+        self.written = recorder.written
+        recorder.listen('/diagnostics', self._on_diagnostics)
         recorder.listen('/action', lambda raw: setattr(self, 'stops', self.stops + (text(raw) == 'stop')))
         recorder.listen('/episode', lambda raw: self.episodes.add(data(raw)['instruction_id']))
         recorder.listen('/outcome', lambda raw: self.outcomes.setdefault((o := data(raw))['id'], o))
         recorder.listen('/observation', lambda raw: setattr(self, 'observation', data(raw)))
+
+    def _on_diagnostics(self, raw):
+        for status in deserialize_message(raw, DiagnosticArray).status:
+            self.reports[status.name] = {v.key: v.value for v in status.values}
+
+    def reported(self, model):
+        """Whether a ``/diagnostics`` status of the sim and one of the planner on ``model`` are recorded."""
+        return SIM_NODE in self.reports and self.reports.get(PLANNER_NODE, {}).get('model') == model
+
+    def posed(self):
+        """Whether an observation is recorded and, for each one, what the sim sends with it."""
+        observations = self.written['/observation']
+        return observations > 0 and all(self.written[t] == observations for t in WITH_OBSERVATION)
 
     def stopped(self, episode, stops):
         """Whether a ``stop`` after the first ``stops`` and the sim's end of ``episode`` are recorded."""
@@ -167,8 +189,11 @@ class Session:
             c = self.client
             self.wait(lambda: c.observation is not None and c.action_pub.get_subscription_count() > 0
                       and c.instruction_pub.get_subscription_count() > 0
-                      and c.outcome_sub.get_publisher_count() > 0 and self.recorder.matched(),
-                      f'the sim and a planner on {folder}, all matched', STARTUP)
+                      and c.outcome_sub.get_publisher_count() > 0 and self.recorder.matched()
+                      and self.tape.posed() and self.tape.written['/map_markers'] > 0
+                      and self.tape.reported(str(folder)),
+                      f'the sim and a planner on {folder}, all matched, the sim\'s latched messages and '
+                      'both /diagnostics recorded', STARTUP)
 
     def follow(self, episode, reorient=None):
         """Record one episode (see msg_docs/episode.md) and return its outcome.
@@ -186,6 +211,7 @@ class Session:
         outcome = self.tape.outcomes[ident]
         if outcome['status'] == 'stopped':   # the stop and the sim's end go with the episode in the bag
             self.wait(lambda: self.tape.stopped(number, stops), f'sim episode {number} stopped')
+        self.wait(self.tape.posed, f'the poses of sim episode {number} recorded')
         return outcome
 
     def close(self):

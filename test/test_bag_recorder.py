@@ -15,6 +15,7 @@ from std_msgs.msg import String
 
 from law_nav import bag
 from law_nav.ros.planner_client import planner_client
+from law_nav_sim import rviz
 
 PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
 
@@ -62,13 +63,14 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
     path = tmp_path / 'live'
     with running(walker()) as (_, _, c):
         warm_up(c)
+        started = divmod(time.time_ns(), 10**9)   # the sim's latched messages were stamped before
         with sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as recorder:
             last_probe = probe(c, recorder, path)
             outcomes = [c.instruct('walk forward to the wall', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
                         for _ in range(2)]
             assert wait_recorded(path, outcomes[-1]['id'], recorder, time.monotonic() + TIMEOUT)
             hashes = {t: str(c.get_publishers_info_by_topic(t)[0].topic_type_hash)
-                      for t in ('/observation', '/pose', '/action', '/outcome')}
+                      for t in ('/observation', '/pose', '/action', '/outcome', *rviz.TOPICS)}
             assert recorder.interrupt(signal.SIGTERM) == 0, recorder.output()
     assert [o['actions'] for o in outcomes] == [WALK, WALK] and outcomes[-1]['final_pose'] == AT_WALL
 
@@ -82,6 +84,12 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
     assert [m.data for t, m in found[probe_at:] if t == '/action'] == (WALK + ['stop']) * 3
     poses = [(m.x, m.y) for t, m in found if t == '/pose']
     assert poses[-1] == (AT_WALL['x'], AT_WALL['y'])
+
+    def stamp(topic, m):
+        header = (m.markers[0] if topic == '/map_markers' else m).header
+        return header.stamp.sec, header.stamp.nanosec
+    early = [t for t, m in found if t in ('/map_markers', '/robot_pose') and stamp(t, m) < started]
+    assert sorted(early) == ['/map_markers', '/robot_pose']   # latched: published before the recorder
 
     info = bag.read_metadata(path)
     assert info['storage_identifier'] == 'mcap' and len(info['relative_file_paths']) >= 4   # per outcome

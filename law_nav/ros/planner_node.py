@@ -167,7 +167,7 @@ class PlannerNode(LifecycleNode):
         Raise ModelError or ValueError if the autostart configure fails, ParameterException if a
         parameter has the wrong type or is out of its range.
         """
-        super().__init__('planner', **kwargs)
+        super().__init__(interface.PLANNER_NODE, **kwargs)
         self._refuse_impossible_transitions()
         values = {name: self._declare(name, *rest) for name, *rest in declared()}
         autostart = values['autostart']

@@ -9,6 +9,7 @@ to), ``storage`` (mcap | sqlite3) and ``split_outcomes`` (finish a storage file 
 import importlib
 import sys
 import time
+from collections import Counter
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -45,12 +46,12 @@ class Recorder:
     """Raw subscriptions on ``node`` that write every message of ``TOPICS`` to ``writer``.
 
     ``listen(topic, fn)`` adds a callback run with the raw bytes after they are written, so
-    whoever listens knows the message is in the bag.
+    whoever listens knows the message is in the bag; ``written`` counts them, topic by topic.
     """
 
     def __init__(self, node, writer):
         """Subscribe ``node`` to every recorded topic."""
-        self.node, self.writer, self.listeners = node, writer, {}
+        self.node, self.writer, self.listeners, self.written = node, writer, {}, Counter()
         self.subscriptions = {
             topic: node.create_subscription(message_class(msgtype), topic,
                                             lambda data, topic=topic: self._on_message(topic, data),
@@ -68,6 +69,7 @@ class Recorder:
 
     def _on_message(self, topic, data):
         self.writer.write(topic, self.node.get_clock().now().nanoseconds, data)
+        self.written[topic] += 1
         for fn in self.listeners.get(topic, []):
             fn(data)
 
