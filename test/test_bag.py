@@ -1,9 +1,11 @@
 """law_nav.bag: split rosbag2 bags that rosbags' Reader and the mcap library both read back."""
+import re
 import sqlite3
 
 import pytest
 import rclpy
 from builtin_interfaces.msg import Time
+from conftest import REPO
 from geometry_msgs.msg import Pose2D
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -202,3 +204,11 @@ def test_bags_carry_the_distro_and_type_hashes_rosbag2_on_jazzy_writes(tmp_path,
         assert set(metadata) == {'offered_qos_profiles', 'topic_type_hash'}
         assert metadata['topic_type_hash'] == hashes[topic]
         assert 'reliability: reliable' in metadata['offered_qos_profiles']
+
+
+def test_bag_md_lists_every_recorded_topic_with_its_type_and_offered_qos():
+    row = r'^  \| `(/\w+)` \| `([\w/]+)`[^|]* \| reliable, (transient local|volatile), depth (\d+) \|'
+    table = re.findall(row, (REPO / 'msg_docs' / 'bag.md').read_text(), re.M)
+    assert [(topic, msgtype, durability == 'transient local', int(depth))
+            for topic, msgtype, durability, depth in table] == \
+        [(topic, *recorded) for topic, recorded in bag.TOPICS.items()]

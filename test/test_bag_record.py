@@ -1,26 +1,34 @@
 """law-nav record and score over real processes and DDS: score == evaluate, faults, --resume."""
 import json
+import math
 import os
 import re
 import shutil
 import signal
 import sqlite3
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
+from builtin_interfaces.msg import Time
 from conftest import REPO, needs_corpus
 from helpers.models import HELD_OUT, held_out_model, mandarin_model
 from helpers.processes import LAW_NAV
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.rosbag2 import Reader
 from std_msgs.msg import String
 
 from law_nav import bag, corpus, evaluate, folds, rerank, score
 from law_nav import record as record_module
 from law_nav.ros.planner_client import planner_client
 from law_nav.ros.processes import die_with_parent
+from law_nav_sim import rviz
+from law_nav_sim.episode import load
+from law_nav_sim.interface import RVIZ_TOPICS
 
 TIMEOUT = 600   # seconds: generous, the machine is shared with training runs
 
@@ -193,6 +201,74 @@ def test_a_bag_of_beam_speaker_and_reorientation_from_another_heading_scores_as_
     examples = [e for e, _ in folds.examples_of(task, HELD_OUT, heading='h+90')[:limit]]
     assert [m['reorient'] for m in sent] == [corpus.unknown_start(e) for e in examples]
     assert task == 'single' or all(m['reorient'] for m in sent)   # every paragraph starts unknown
+
+
+def sail_pose(pose):
+    """The SAIL pose {x, y, heading} of a geometry_msgs/Pose in frame map (msg_docs/rviz.md)."""
+    yaw = 2 * math.atan2(pose.orientation.z, pose.orientation.w)
+    return {'x': round(pose.position.x), 'y': round(-pose.position.y),
+            'heading': round(math.degrees(math.pi / 2 - yaw)) % 360}
+
+
+def test_a_bag_holds_the_rviz_topics_with_their_qos_and_reads_back_as_bag_md_shows(models, tmp_path):
+    """Beam decoding, so that the planner publishes /plan; the JSON topics still score as evaluate."""
+    path, limit = tmp_path / 'rviz', 2
+    status, _, err = finish(record(models, path, '--limit', str(limit), '--decode', 'beam', '--beam', '2'))
+    assert status == 0, err
+    with Reader(path) as reader:   # each topic's type and offered QoS, as a player reads them
+        offered = {c.topic: (c.msgtype, c.ext.offered_qos_profiles) for c in reader.connections}
+    for topic in RVIZ_TOPICS:
+        msgtype, [qos] = offered[f'/{topic.name}']
+        assert (msgtype, qos.reliability, qos.durability, qos.depth) == \
+            (topic.type, QosReliability.RELIABLE,
+             QosDurability.TRANSIENT_LOCAL if topic.qos.latched else QosDurability.VOLATILE, topic.qos.depth)
+    assert offered['/map_markers'][1][0].durability == QosDurability.TRANSIENT_LOCAL   # replayed latched
+
+    found = list(bag.messages(path))
+
+    def of(topic):
+        return [(t, m) for name, t, m in found if name == topic]
+    observed = [json.loads(m.data)['pose'] for _, m in of('/observation')]   # start-up, resets, moves
+    poses = [{'x': round(m.x), 'y': round(m.y), 'heading': round(math.degrees(m.theta)) % 360}
+             for _, m in of('/pose')]
+    assert [sail_pose(m.pose) for _, m in of('/robot_pose')] == observed == poses
+    assert [sail_pose(m.poses[-1].pose) for _, m in of('/path')] == observed   # each ends where the robot is
+    shown = [m for topic in ('/robot_pose', '/path', '/plan') for _, m in of(topic)] + \
+        [k for _, m in of('/map_markers') for k in m.markers]
+    assert {m.header.frame_id for m in shown} == {'map'}
+    assert all(divmod(t, 10**9) >= (m.header.stamp.sec, m.header.stamp.nanosec)   # stamped, then recorded
+               for t, m in of('/robot_pose'))
+    last, ident = {}, None   # instruction id: the last /robot_pose before the next /episode
+    for topic, _, m in found:
+        if topic == '/episode':
+            ident = json.loads(m.data)['instruction_id']
+        elif topic == '/robot_pose' and ident:
+            last[ident] = sail_pose(m.pose)
+    final = {o['id']: o['final_pose'] for o in (json.loads(m.data) for _, m in of('/outcome'))}
+    assert last == final and len(final) == limit   # an example's poses are all in its part of the bag
+
+    def drawn(markers):
+        return [(k.ns, k.id, k.type, k.text, len(k.points)) for k in markers.markers]
+    world = drawn(rviz.map_markers(load(HELD_OUT), Time()))
+    markers = of('/map_markers')   # at start-up and after each example's /reset (msg_docs/map_markers.md)
+    assert len(markers) == 1 + limit and all(drawn(m) == world for _, m in markers)
+    statuses = {s.name: {v.key: v.value for v in s.values} for _, m in of('/diagnostics') for s in m.status}
+    assert statuses['sim']['world'] == HELD_OUT
+    assert (statuses['planner']['model'], statuses['planner']['decode']) == \
+        (str(folds.fold_folder(models, HELD_OUT)), 'beam')
+    assert of('/plan') and all(m.poses for _, m in of('/plan'))
+    assert_scores_like_evaluate(models, path, 'single', limit, tmp_path, decode='beam', beam=2)
+
+    [snippet] = re.findall(r'```python\n(.*?)```', (REPO / 'msg_docs' / 'bag.md').read_text(), re.S)
+    done = subprocess.run([sys.executable, '-c', snippet.replace("'runs/l-single'", repr(str(path)))],
+                          capture_output=True, text=True, timeout=TIMEOUT)
+    assert done.returncode == 0, done.stderr
+    topics = [f'{topic} {msgtype} {"TRANSIENT_LOCAL" if latched else "VOLATILE"}'
+              for topic, (msgtype, latched, _) in bag.TOPICS.items()]
+    messages = [f'{t} {topic} {m.pose.position.x} {m.pose.position.y}' if topic == '/robot_pose'
+                else f'{t} {topic} {len(m.markers)} markers'
+                for topic, t, m in found if topic in ('/robot_pose', '/map_markers')]
+    assert done.stdout.splitlines() == topics + messages
 
 
 def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_path):
