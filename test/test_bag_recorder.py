@@ -5,6 +5,7 @@ import signal
 import subprocess
 import time
 
+from builtin_interfaces.msg import Time
 from helpers.graph import AT_WALL, TIMEOUT, WALK, running, warm_up
 from helpers.models import walker
 from helpers.processes import RECORDER, sim_process
@@ -16,6 +17,8 @@ from std_msgs.msg import String
 from law_nav import bag
 from law_nav.ros.planner_client import planner_client
 from law_nav_sim import rviz
+from law_nav_sim.episode import load
+from law_nav_sim.interface import DEFAULT_START, DEFAULT_WORLD
 
 PROBE = 10.0   # seconds a probe's outcome gets to be recorded before the next probe
 
@@ -63,7 +66,6 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
     path = tmp_path / 'live'
     with running(walker()) as (_, _, c):
         warm_up(c)
-        started = divmod(time.time_ns(), 10**9)   # the sim's latched messages were stamped before
         with sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as recorder:
             last_probe = probe(c, recorder, path)
             outcomes = [c.instruct('walk forward to the wall', TIMEOUT, min_seq=c.reset_to([0, 0, 90]))
@@ -84,12 +86,6 @@ def test_the_recorder_node_records_a_live_graph_and_closes_the_bag_on_sigterm(tm
     assert [m.data for t, m in found[probe_at:] if t == '/action'] == (WALK + ['stop']) * 3
     poses = [(m.x, m.y) for t, m in found if t == '/pose']
     assert poses[-1] == (AT_WALL['x'], AT_WALL['y'])
-
-    def stamp(topic, m):
-        header = (m.markers[0] if topic == '/map_markers' else m).header
-        return header.stamp.sec, header.stamp.nanosec
-    early = [t for t, m in found if t in ('/map_markers', '/robot_pose') and stamp(t, m) < started]
-    assert sorted(early) == ['/map_markers', '/robot_pose']   # latched: published before the recorder
 
     info = bag.read_metadata(path)
     assert info['storage_identifier'] == 'mcap' and len(info['relative_file_paths']) >= 4   # per outcome
@@ -149,6 +145,38 @@ def test_the_recorder_with_sqlite3_a_default_name_appending_and_sigint(tmp_path)
     assert len(info['relative_file_paths']) > before and info['storage_identifier'] == 'sqlite3'
     ids = [json.loads(m.data)['id'] for t, m in recorded(path) if t == '/instruction']
     assert ids == ['one', 'two']
+
+
+def test_a_recorder_started_after_the_sim_records_its_latched_world_pose_and_observation(tmp_path):
+    """No reset and no action: the sim publishes /map_markers, /robot_pose and /observation once, at
+    start-up, before the recorder starts; the recorder gets them when it matches the sim (transient
+    local), however late. Outcomes published here finish storage files until they are in one."""
+    path, latched = tmp_path / 'late', ('/map_markers', '/robot_pose', '/observation')
+    with sim_process(), planner_client('law_nav_late') as c:
+        c.wait_ready(TIMEOUT)   # the sim's start-up messages are out
+        started = divmod(time.time_ns(), 10**9)
+        c.outcome_pub = c.create_publisher(String, 'outcome', OUTCOME_QOS)
+        with sim_process(f'bag:={path}', 'split_outcomes:=1', command=RECORDER) as rec:
+            c.spin_until(lambda: c.outcome_pub.get_subscription_count() > 1, 'the recorder on /outcome',
+                         TIMEOUT)   # (our own /outcome subscription is one)
+            deadline, k = time.monotonic() + TIMEOUT, 0
+            while not set(latched) <= {t for t, _ in recorded(path)}:
+                assert time.monotonic() < deadline, f'{latched} not all recorded'
+                k += 1
+                c.outcome_pub.publish(String(data=json.dumps({'id': f'split-{k}', 'status': 'stopped'})))
+                wait_recorded(path, f'split-{k}', rec, min(deadline, time.monotonic() + PROBE))
+            assert rec.interrupt(signal.SIGINT) == 0, rec.output()
+    found = {topic: [m for t, m in recorded(path) if t == topic] for topic in latched}
+    [markers], [pose], [observation] = found.values()   # each once
+    assert [m.text for m in markers.markers if m.ns == 'item_labels'] == \
+        [m.text for m in rviz.map_markers(load(DEFAULT_WORLD), Time()).markers if m.ns == 'item_labels']
+
+    def xyzw(p):
+        return p.position.x, p.position.y, p.orientation.z, p.orientation.w
+    assert xyzw(pose.pose) == xyzw(rviz.pose_stamped(DEFAULT_START, Time()).pose)
+    assert json.loads(observation.data)['seq'] == 1
+    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in (markers.markers[0], pose)]
+    assert all(stamp < started for stamp in stamps)   # published before the recorder started
 
 
 def test_a_burst_on_action_is_recorded_and_seen_whole(tmp_path):
