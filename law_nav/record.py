@@ -104,8 +104,13 @@ class Tape:
             self.reports[status.name] = {v.key: v.value for v in status.values}
 
     def reported(self, model):
-        """Whether a ``/diagnostics`` status of the sim and one of the planner on ``model`` are recorded."""
-        return SIM_NODE in self.reports and self.reports.get(PLANNER_NODE, {}).get('model') == model
+        """Whether ``/diagnostics`` statuses of the sim and of a new planner on ``model`` are recorded.
+
+        New: it has served no instruction yet, so it is not a planner before it on the same folder.
+        """
+        planner = self.reports.get(PLANNER_NODE, {})
+        return SIM_NODE in self.reports and (planner.get('model'), planner.get('instructions_served')) == \
+            (model, '0')
 
     def posed(self):
         """Whether an observation is recorded and, for each one, what the sim sends with it."""

@@ -55,7 +55,7 @@ PLAN = Topic('plan', 'nav_msgs/msg/Path', LATCHED)
 EPISODE = Topic('episode', STRING, LATCHED)   # law-nav record: which instruction an episode follows
 RESET = 'reset'          # the sim's std_srvs/srv/Trigger service
 SIM_NODE = 'sim'         # the sim node's name (its parameters: world, start)
-PLANNER_NODE = 'planner' # the planner node's name (its /diagnostics status is named so)
+PLANNER_NODE = 'planner'   # the planner node's name (its /diagnostics status is named so)
 TOPICS = {t.name: t for t in (ACTION, OBSERVATION, POSE, EPISODE_END, MAP_MARKERS, ROBOT_POSE, PATH,
                               DIAGNOSTICS, INSTRUCTION, OUTCOME, PLAN, EPISODE)}
 # the standard messages for RViz (msg_docs/rviz.md) and the diagnostics tools, from the sim and the planner
