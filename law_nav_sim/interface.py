@@ -2,7 +2,7 @@
 
 Every node, client, the recorder and the bag writer take their topics and profiles from here.
 A profile is plain data (``Qos``); ``profile(qos)`` turns it into an rclpy ``QoSProfile`` (rclpy is
-imported only then, so that the bag writer, which reads ``TOPICS``, runs without ROS).
+imported only then, so that the bag writer, which reads these topics, runs without ROS).
 """
 from typing import NamedTuple
 
@@ -56,8 +56,6 @@ EPISODE = Topic('episode', STRING, LATCHED)   # law-nav record: which instructio
 RESET = 'reset'          # the sim's std_srvs/srv/Trigger service
 SIM_NODE = 'sim'         # the sim node's name (its parameters: world, start)
 PLANNER_NODE = 'planner'   # the planner node's name (its /diagnostics status is named so)
-TOPICS = {t.name: t for t in (ACTION, OBSERVATION, POSE, EPISODE_END, MAP_MARKERS, ROBOT_POSE, PATH,
-                              DIAGNOSTICS, INSTRUCTION, OUTCOME, PLAN, EPISODE)}
 # the standard messages for RViz (msg_docs/rviz.md) and the diagnostics tools, from the sim and the planner
 RVIZ_TOPICS = (MAP_MARKERS, ROBOT_POSE, PATH, PLAN, DIAGNOSTICS)
 DEFAULT_WORLD = 'demo'
