@@ -36,11 +36,13 @@ from law_nav_sim.episode import pose_dict
 from law_nav_sim.interface import EPISODE, PLANNER_NODE, SIM_NODE, publisher
 
 STARTUP = 180.0    # seconds for the sim or a planner to come up (torch on a busy machine)
+SETTLE = 5.0       # seconds an example waits, at most, for the poses sent with its observations
 ANSWER = 120.0     # seconds for any single answer once running (the planner reports its own timeouts;
                    # a multi-sentence outcome took over 60 s on 2 cores shared with a training)
 METADATA_KEY = 'law_nav.record'   # the run's settings (CONFIG) as JSON, in metadata.yaml's custom_data
 CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang', 'heading', 'reorient', 'speaker',
           'speaker_weight')   # a resumed run shares these
+LATCHED_AT_START = ('/observation', '/map_markers', '/pose', '/robot_pose', '/path')   # by the sim
 WITH_OBSERVATION = ('/pose', '/robot_pose', '/path')   # the sim publishes one of each with every
 #                                                        /observation, just after it (SimNode._publish)
 DEFAULTS = {'lang': 'en', 'heading': 'convention', 'reorient': 'off'}   # what episodes recorded
@@ -113,7 +115,10 @@ class Tape:
             (model, '0')
 
     def posed(self):
-        """Whether an observation is recorded and, for each one, what the sim sends with it."""
+        """Whether an observation is recorded and, for each one, what the sim sends with it.
+
+        Those topics keep one message: under load one can be replaced before the recorder takes it.
+        """
         observations = self.written['/observation']
         return observations > 0 and all(self.written[t] == observations for t in WITH_OBSERVATION)
 
@@ -175,6 +180,13 @@ class Session:
         """Spin until ``done()``; raise RuntimeError at once if a child process has exited."""
         self.client.spin_until(done, what, timeout)
 
+    def settle(self, done, timeout=SETTLE):
+        """Spin until ``done()`` or for ``timeout`` seconds, whichever comes first."""
+        try:
+            self.client.spin_until(done, 'the bag settled', timeout)
+        except TimeoutError:
+            pass
+
     def use_map(self, name, start):
         """Make the sim run world ``name`` and a planner on ``DIR/name`` follow instructions."""
         if self.sim is None:
@@ -195,7 +207,7 @@ class Session:
             self.wait(lambda: c.observation is not None and c.action_pub.get_subscription_count() > 0
                       and c.instruction_pub.get_subscription_count() > 0
                       and c.outcome_sub.get_publisher_count() > 0 and self.recorder.matched()
-                      and self.tape.posed() and self.tape.written['/map_markers'] > 0
+                      and all(self.tape.written[t] for t in LATCHED_AT_START)
                       and self.tape.reported(str(folder)),
                       f'the sim and a planner on {folder}, all matched, the sim\'s latched messages and '
                       'both /diagnostics recorded', STARTUP)
@@ -216,7 +228,7 @@ class Session:
         outcome = self.tape.outcomes[ident]
         if outcome['status'] == 'stopped':   # the stop and the sim's end go with the episode in the bag
             self.wait(lambda: self.tape.stopped(number, stops), f'sim episode {number} stopped')
-        self.wait(self.tape.posed, f'the poses of sim episode {number} recorded')
+        self.settle(self.tape.posed)   # a pose lost on a depth-1 topic is not waited for
         return outcome
 
     def close(self):

@@ -77,8 +77,9 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
         assert (venv / path).is_file(), path
     for generic in NODES:   # names other packages use too stay out of bin/
         assert not (venv / 'bin' / generic).exists(), generic
-    requires = run([str(python), '-c', 'import importlib.metadata as m; '
-                    'print(*m.requires("law_nav"), sep="\\n")']).split('\n')
+    requires = run([str(python), '-c', 'import importlib.metadata as m, sys; '   # this venv's copy
+                    'print(*next(m.distributions(name="law_nav", path=[sys.argv[1]])).requires, sep="\\n")',
+                    str(site)]).split('\n')
     for needed in ('torch', 'numpy', 'rosbags', 'mcap', 'ruamel.yaml', 'tqdm'):
         assert any(r.startswith(needed) for r in requires), (needed, requires)
     assert 'torch==2.13.0' in requires   # as requirements.txt: not a newer (CUDA) build
