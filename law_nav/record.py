@@ -42,9 +42,9 @@ ANSWER = 120.0     # seconds for any single answer once running (the planner rep
 METADATA_KEY = 'law_nav.record'   # the run's settings (CONFIG) as JSON, in metadata.yaml's custom_data
 CONFIG = ('task', 'models', 'decode', 'beam', 'paragraph_start', 'lang', 'heading', 'reorient', 'speaker',
           'speaker_weight')   # a resumed run shares these
-LATCHED_AT_START = ('/observation', '/map_markers', '/pose', '/robot_pose', '/path')   # by the sim
 WITH_OBSERVATION = ('/pose', '/robot_pose', '/path')   # the sim publishes one of each with every
 #                                                        /observation, just after it (SimNode._publish)
+LATCHED_AT_START = ('/observation', '/map_markers', *WITH_OBSERVATION)   # the sim's, at start-up
 DEFAULTS = {'lang': 'en', 'heading': 'convention', 'reorient': 'off'}   # what episodes recorded
                                                                          # before a key existed meant
 
