@@ -13,7 +13,7 @@ from law_nav_sim.world import CORPUS_WORLDS, load_world, say_pose
 
 DEMO_INSTRUCTION = 'turn right and go forward to the hatrack. turn left and walk forward to the stool'
 DEMO_INSTRUCTIONS = {'en': DEMO_INSTRUCTION,   # the same route in each language a model may expect
-                     'zh': '右转并往前走到帽架处。左转走到凳子处'}
+                     'zh': '右转并往前走到帽架处。左转往前走两步到凳子处'}   # ... two steps to the stool
 
 
 def scenario(world, start, instruction, lang='en'):

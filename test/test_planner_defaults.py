@@ -3,8 +3,8 @@
 The defaults (``Settings()``) beam-search, rerank with the speaker's stored weights and set off as
 the robot faces (no reorientation), as chosen on the default model's validation split
 (docs/EXPERIMENTS.md, 2026-12-22). The shipped default model follows the demo instruction to the
-bar stool with them; ``law-nav demo``, ``law-nav up`` and the launch file start the planner with the
-same decoding.
+bar stool with them, and the shipped Mandarin model its Mandarin text; ``law-nav demo``,
+``law-nav up`` and the launch file start the planner with the same decoding.
 """
 import ast
 import subprocess
@@ -16,7 +16,7 @@ from helpers.processes import LAW_NAV
 
 from law_nav import decoding
 from law_nav.checkpoint import load_policy
-from law_nav.demo import DEMO_INSTRUCTION
+from law_nav.demo import DEMO_INSTRUCTION, DEMO_INSTRUCTIONS
 from law_nav.planner.settings import Settings
 from law_nav.ros.planner_node import DEFAULT_SPEAKER, shipped_model
 
@@ -48,6 +48,16 @@ def test_the_default_model_with_every_default_setting_takes_the_demo_instruction
     loop.planner.reranker = decoding.load_reranker(shipped_model(DEFAULT_SPEAKER), 'auto', policy.meta)
     loop.reset('demo', [0, 0, 90])
     out = loop.run(DEMO_INSTRUCTION)
+    loop.planner.close()
+    assert out['status'] == 'stopped', out
+    assert {k: out['final_pose'][k] for k in 'xy'} == BAR_STOOL, out
+
+
+def test_the_mandarin_default_model_with_every_default_setting_takes_its_demo_text_to_the_bar_stool():
+    """The text ``law-nav demo --model models/default-zh`` sends (no speaker: the shipped one is English)."""
+    loop = InProcess(load_policy(shipped_model('default-zh')), **vars(Settings()))
+    loop.reset('demo', [0, 0, 90])
+    out = loop.run(DEMO_INSTRUCTIONS['zh'])
     loop.planner.close()
     assert out['status'] == 'stopped', out
     assert {k: out['final_pose'][k] for k in 'xy'} == BAR_STOOL, out
