@@ -12,7 +12,7 @@ import torch
 import torch.nn as nn
 
 from law_nav.features import ITEM_ORDER, NUM_FEATURES, VIEW_FEATURES
-from law_nav.recurrent import Recurrent
+from law_nav.recurrent import Reused, Shrinking, lstm_update
 from law_nav_sim.world import ACTIONS
 
 
@@ -76,10 +76,14 @@ class Linear(nn.Module):
 
     def forward(self, x):
         """Apply member m's map to x[m]."""
-        flat = x.reshape(x.shape[0], -1, x.shape[-1])
-        out = torch.bmm(flat, self.weight) if self.bias is None else \
-            torch.baddbmm(self.bias, flat, self.weight)
-        return out.reshape(*x.shape[:-1], out.shape[-1])
+        return affine(x, self.weight, self.bias)
+
+
+def affine(x, weight, bias=None):
+    """Member m's map x[m] W_m (+ b_m) of x (M, ..., n_in) with weights (M, n_in, n_out): (M, ..., n_out)."""
+    flat = x.reshape(x.shape[0], -1, x.shape[-1])
+    out = torch.bmm(flat, weight) if bias is None else torch.baddbmm(bias, flat, weight)
+    return out.reshape(*x.shape[:-1], out.shape[-1])
 
 
 class LSTMCell(nn.Module):
@@ -123,6 +127,10 @@ class Memory(NamedTuple):
     def select(self, index):
         """Keep batch entries ``index`` (beam search reorders hypotheses this way)."""
         return self._map(lambda t: t[:, index])
+
+    def first(self, k):
+        """Keep members 0..k-1 (training's shrinking steps)."""
+        return self._map(lambda t: t[:k])
 
     def repeat(self, batch):
         """View a one-sentence memory as ``batch`` copies of it (no copy is made)."""
@@ -270,12 +278,17 @@ class LAW(Members):
         """The weights alpha_tj of ``attend`` (eq. 8-9)."""
         return self.weights(memory, s_prev, None if memory.keys is None else self.W(s_prev))
 
-    def weights(self, memory, s_prev, Ws):
-        """alpha_tj from W s_{t-1} (``Ws``; None without an aligner: uniform over the words)."""
+    def weights(self, memory, s_prev, Ws, v=None):
+        """alpha_tj from W s_{t-1} (``Ws``; None without an aligner: uniform over the words).
+
+        ``v``: the weights of v (default: the module's; training's shrinking steps pass a prefix
+        of its members, sorted).
+        """
         if Ws is None:                                                        # no aligner
             beta = memory.values.new_zeros(s_prev.shape[:-1] + memory.mask.shape[-1:])
         else:                                                                 # eq. 9
-            beta = self.v(torch.tanh(Ws[..., None, :] + memory.keys))[..., 0]
+            e = torch.tanh(Ws[..., None, :] + memory.keys)
+            beta = affine(e, self.v.weight if v is None else v)[..., 0]
         return torch.softmax(beta.masked_fill(~memory.mask, -1e9), -1)       # eq. 8
 
     def step(self, memory, state, features, noise=None):
@@ -328,14 +341,17 @@ class LAW(Members):
             q = q + torch.einsum('m...d,mda->m...a', r, self.A)                # + sum_d r_d A_d
         return q
 
-    def forward(self, tokens, lengths, features, noise=None):
+    def forward(self, tokens, lengths, features, noise=None, steps=None):
         """Teacher-forced logits (M, B, T, 4) for world states (M, B, T, 78) along gold paths (training).
 
         The equations of ``encode`` and ``step``, arranged for training: what does not feed the
         recurrence runs once over all positions (E y_t, the input columns of the LSTMs' T, the
         deep output and q_t), and a decoder step is one product of s_{t-1} with [T_s, W] and one
-        of alpha_t with [z_j; T_z z_j] (the sums of ``step`` added in another order). Each
-        recurrent weight's gradient is one product over all steps (``law_nav.recurrent``).
+        of alpha_t with [z_j; T_z z_j] (the sums of ``step`` added in another order). The gradient
+        of each recurrent weight, and of those values, is one product over all steps
+        (``law_nav.recurrent``).
+        ``steps`` (M, B): each path's number of gold actions (default: T); a member whose paths have
+        all ended stops stepping (``Shrinking``), its logits past them are those of a zero state.
         ``noise``: the dropout masks of every member (``Noise``), else the module's own dropout.
         """
         c, (M, B, T, _) = self.config, features.shape
@@ -344,31 +360,38 @@ class LAW(Members):
         N = x.shape[2]
         mask = torch.arange(N) < lengths[..., None]
         memory = self.memory(x, x if c.encoder == 'none' else self.sweep(x, lengths, mask), mask)
-        s, cell = self.initial_state(memory)
         drop = (None, None) if noise is None else noise.steps.permute(2, 0, 3, 1, 4)   # (2, M, B, T, H)
         Ey = self.dropout(self.E(features), drop[0])                        # E y_t for every t
         Ty, Tz, Ts = self.dec.T.weight.split([H, C, H], 1)                  # T's rows: [E y; z; s]
         gates_y = torch.baddbmm(self.dec.T.bias, Ey.reshape(M, -1, H), Ty).view(M, B, T, 4 * H)
         values = memory.values
         read = torch.cat([values, torch.bmm(values.reshape(M, -1, C), Tz).view(M, B, N, 4 * H)], -1)
-        recurrent = Recurrent(Ts if memory.keys is None else torch.cat([Ts, self.W.weight], -1))
+        rows = Shrinking(torch.full((M,), T) if steps is None else steps.max(1).values, T)
+        s, cell = map(rows.sort, self.initial_state(memory))                # members by their last step
+        read, memory = rows.sort(read), memory._map(rows.sort)
+        recurrent = Reused(rows.sort(Ts if memory.keys is None else torch.cat([Ts, self.W.weight], -1)))
+        attended = Reused(read.view(M * B, N, -1))                          # rows: (member, sentence)
+        v = None if memory.keys is None else rows.sort(self.v.weight)
         states, contexts = [], []
-        for t in range(T):
+        for k, gates_t in zip(rows.active, rows.sort(gates_y).movedim(2, 0).unbind()):
+            s, cell, live = s[:k], cell[:k], memory.first(k)
             sW = recurrent(s)                                               # [T_s s_{t-1}; W s_{t-1}]
-            alpha = self.weights(memory, s, None if memory.keys is None else sW[..., 4 * H:])   # eq. 8-9
-            z = torch.bmm(alpha.view(M * B, 1, N), read.view(M * B, N, -1)).view(M, B, -1)      # eq. 7
-            s, cell = self.dec.gates(gates_y[:, :, t] + sW[..., :4 * H] + z[..., C:], cell)     # eq. 10a-c
+            alpha = self.weights(live, s, None if v is None else sW[..., 4 * H:],
+                                 None if v is None else v[:k])                       # eq. 8-9
+            z = attended(alpha.view(k * B, 1, N)).view(k, B, -1)           # eq. 7: [z_t; T_z z_t]
+            s, cell = lstm_update(gates_t[:k] + sW[..., :4 * H] + z[..., C:], cell)          # eq. 10a-c
             states.append(s)
             contexts.append(z[..., :C])
-        s, z = torch.stack(states, 2), torch.stack(contexts, 2)
+        s, z = rows.stacked(states, 2), rows.stacked(contexts, 2)
         out = self.dropout(Ey + self.Ls(s) + self.Lz(z), drop[1])           # eq. 10d
         return self.scores(out, features)
 
-    def stepped(self, tokens, lengths, features, noise=None):
+    def stepped(self, tokens, lengths, features, noise=None, steps=None):
         """``forward`` through the decoder's own ``encode`` and ``step``, one world state at a time.
 
         What training computed before ``forward`` was arranged for it: the reference that the
-        tests and ``law-nav bench`` compare ``forward`` with.
+        tests and ``law-nav bench`` compare ``forward`` with. Every member steps all T states
+        (``steps`` is taken for ``forward``'s signature: the logits within them are the same).
         """
         memory = self.encode(tokens, lengths, None if noise is None else noise.words)
         state, logits = self.initial_state(memory), []
@@ -393,13 +416,14 @@ class LAW(Members):
         Tx, Th = zip(*(cell.T.weight.split([E, self.config.hidden], 1) for cell in cells))
         pre = torch.cat([torch.baddbmm(cell.T.bias, v.reshape(M, -1, E), w)
                          for cell, v, w in zip(cells, inputs, Tx)]).view(len(cells) * M, B, N, -1)
-        recurrent = Recurrent(torch.cat(Th))                                # (D M, H, 4H)
+        rows = Shrinking(lengths.max(1).values.repeat(len(cells)), N)       # (D M,): a sentence's words
+        recurrent = Reused(rows.sort(torch.cat(Th)))                        # (D M, H, 4H)
         h = c = x.new_zeros(len(cells) * M, B, self.config.hidden)
         out = []
-        for t in range(N):
-            h, c = LSTMCell.gates(pre[:, :, t] + recurrent(h), c)
+        for k, pre_t in zip(rows.active, rows.sort(pre).movedim(2, 0).unbind()):
+            h, c = lstm_update(pre_t[:k] + recurrent(h[:k]), c[:k])
             out.append(h)
-        h = torch.stack(out, 2)
+        h = rows.stacked(out, 2)
         if len(cells) == 2:                                                 # [fwd h_j; bwd h_j]
             h = torch.cat([h[:M], h[M:].gather(2, back.expand(-1, -1, -1, h.shape[-1]))], -1)
         return h * mask[..., None]

@@ -35,7 +35,7 @@ def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', no
     within each sentence, so every sentence weighs the same whatever its length. ``noise``: the
     members' dropout masks (``Data.noise``), else the model's own dropout.
     """
-    logits = model(tokens, lengths, table.features[rows], noise)
+    logits = model(tokens, lengths, table.features[rows], noise, (targets >= 0).sum(-1))
     nll = F.cross_entropy(logits.flatten(0, 2), targets.flatten().clamp(min=0), reduction='none')
     real = (targets >= 0).float()
     nll = nll.view_as(real) * real

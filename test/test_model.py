@@ -53,6 +53,30 @@ def test_training_forward_is_the_decoders_steps_with_the_same_dropout_masks():
         assert any(a.abs().max() > 1e-3 for a in grads)
 
 
+def test_members_whose_sentences_have_ended_stop_stepping_and_nothing_that_counts_changes():
+    """``forward`` with ``steps``: members sorted by their longest path (and encoder rows by their
+    longest sentence) step only while one of their sentences runs; within each sentence's words and
+    steps the logits, and the gradients of a loss over them, are the decoder's own."""
+    g = torch.Generator().manual_seed(4)
+    tokens = torch.randint(2, 12, (4, 2, 7), generator=g)
+    lengths = torch.tensor([[2, 1], [7, 3], [4, 4], [1, 5]])             # encoder rows end at 2, 7, 4, 5
+    steps = torch.tensor([[1, 2], [6, 1], [3, 0], [4, 6]])               # members end at 2, 6, 3, 6
+    y = torch.rand(4, 2, 6, 78, generator=g)
+    noise = Noise((torch.rand(4, 2, 7, 8, generator=g) < 0.5) * 2.0,
+                  (torch.rand(4, 6, 2, 2, 6, generator=g) < 0.5) * 2.0)
+    real = (torch.arange(6) < steps[..., None])[..., None]
+    for kw in ({}, {'init': 'encoder'}, {'encoder': 'uni'}, {'aligner': 'none'}, {'encoder': 'none'}):
+        model = small(members=4, seed=6, **kw)
+        shrinking = model(tokens, lengths, y, noise, steps)
+        reference = model.stepped(tokens, lengths, y, noise)
+        assert torch.allclose(shrinking * real, reference * real, atol=1e-6), kw
+        weights = list(model.parameters())
+        grads = torch.autograd.grad((shrinking * real).square().sum(), weights)
+        expected = torch.autograd.grad((reference * real).square().sum(), weights)
+        for (name, _), a, b in zip(model.named_parameters(), grads, expected):
+            assert torch.allclose(a, b, atol=1e-5), (kw, name)
+
+
 def test_padding_changes_nothing():
     for init in ('zero', 'encoder'):
         check_padding(small(members=2, init=init))

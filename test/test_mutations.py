@@ -32,6 +32,8 @@ SCORE_FIRST = 'test/test_score.py::test_the_first_finished_episode_of_an_example
 PREEMPT_ALL = 'test/test_planner.py::test_preempt_all_ends_the_running_and_every_queued_instruction_preempted'
 BEAM_WHOLE = 'test/test_beam_hand.py::test_a_sentences_whole_final_beam_is_the_hand_worked_one'
 BEAM_PARAGRAPH = 'test/test_beam_hand.py::test_the_best_paragraph_goes_on_from_a_worse_first_sentence_end'
+SHRINKING = ('test/test_model.py::test_members_whose_sentences_have_ended_stop_stepping_and_nothing_that_'
+             'counts_changes')
 MUTATIONS = {
     'score: an unfinished (timeout, preempted) episode scored': Mutation(
         'law_nav/score.py', "e['outcome']['status'] in FINISHED and ", '', (SCORE_EPISODE,)),
@@ -55,6 +57,11 @@ MUTATIONS = {
     'deactivate: queued instructions preempted as rejected': Mutation(
         'law_nav/planner/worker.py', "ended = [outcome(job, 'preempted', reason) for job in self._pending]",
         "ended = [outcome(job, 'rejected', reason) for job in self._pending]", (PREEMPT_ALL,)),
+    'training: a member stops stepping one step before its last path ends': Mutation(
+        'law_nav/recurrent.py', 'sum(e > t for e in ends)', 'sum(e > t + 1 for e in ends)', (SHRINKING,)),
+    'training: the rows sorted shortest first, so the running ones are no prefix': Mutation(
+        'law_nav/recurrent.py', 'descending=True, stable=True', 'descending=False, stable=True',
+        (SHRINKING,)),
     'beam: the search ends once the best finished hypothesis beats the live ones, not the k-th': Mutation(
         'law_nav/beam_search.py', 'self.finished[beam - 1].score >= keep[0][1].score',
         'self.finished[0].score >= keep[0][1].score', (BEAM_WHOLE, BEAM_PARAGRAPH)),
