@@ -11,6 +11,8 @@ order). Steps still get their input gradient g_t W^T.
 A step may run fewer rows than the tensor has: the first k (``Shrinking`` sorts the rows by
 length, so the rows still running are always a prefix); the others' states no longer matter.
 """
+from typing import NamedTuple
+
 import torch
 import torch.nn.functional as F
 
@@ -19,13 +21,24 @@ class Reused:
     """``weight`` (R, n_in, n_out) multiplied by every step's h (k <= R, B, n_in): ``reused(h)``."""
 
     def __init__(self, weight):
-        """Start the tape of one forward pass."""
-        self.inputs, self.grads = [], []
-        self.weight = _Taped.apply(weight, self)
+        """Start the tape of one forward pass: the steps' inputs and gradients.
+
+        The tape holds no reference back to the graph (this object holds the taped weight, whose
+        graph holds the tape): a cycle through autograd's nodes would never be freed.
+        """
+        self.tape = Tape([], [])
+        self.weight = _Taped.apply(weight, self.tape)
 
     def __call__(self, h):
         """One step: the product h W."""
-        return _Product.apply(h, self.weight, self)
+        return _Product.apply(h, self.weight, self.tape)
+
+
+class Tape(NamedTuple):
+    """What the steps of one ``Reused`` leave for its gradient: inputs h_t and output gradients g_t."""
+
+    inputs: list
+    grads: list
 
 
 class _Product(torch.autograd.Function):
@@ -59,6 +72,8 @@ class _Taped(torch.autograd.Function):
         tape, rows = ctx.tape, ctx.rows
         h, g = (torch.cat([F.pad(x, (0, 0, 0, 0, 0, rows - len(x))) for x in xs], 1)   # rows past a
                 for xs in (tape.inputs, tape.grads[::-1]))   # step's k: zero; backward ran last step first
+        tape.inputs.clear()
+        tape.grads.clear()
         return torch.bmm(h.transpose(1, 2), g), None
 
 

@@ -233,3 +233,23 @@ def test_projected_memory_steps_like_the_attention_it_replaces():
             qb, _ = model.step(projected.slots(), slots, y[:, :, :2])
             assert qb.shape == (3, 4, 2, 4) and torch.allclose(qa, qb, atol=1e-5), kw
             assert not torch.equal(qa[:, :, 0], qa[:, :, 1])   # the two hypotheses differ
+
+
+def test_a_training_step_leaves_nothing_behind():
+    """What the training forward tapes for its one-product gradients is freed with the step: the
+    tensors alive after ten forward-backward passes are those alive after two (a reference cycle
+    through autograd's graph once kept every step's tape, 4 MB a step on a fold of 10 members)."""
+    import gc
+    g = torch.Generator().manual_seed(8)
+    model = small(members=3, seed=1).train()
+    tokens, lengths = torch.randint(2, 12, (3, 2, 5), generator=g), torch.tensor([[5, 2], [3, 3], [1, 4]])
+    y, steps = torch.rand(3, 2, 4, 78, generator=g), torch.tensor([[4, 1], [2, 2], [3, 0]])
+
+    def alive():
+        gc.collect()
+        return sum(type(o) in (torch.Tensor, torch.nn.Parameter) for o in gc.get_objects())
+    for n in range(10):
+        model(tokens, lengths, y, None, steps).square().sum().backward()
+        if n == 1:
+            after_two = alive()
+    assert alive() == after_two
