@@ -74,19 +74,22 @@ def rate(rows, ok):
     return {'n': len(rows), 'rate': p, 'stderr': metrics.stderr(p, len(rows))}
 
 
-def table(rows):
-    """Per group of ``rows`` (all, landmark, no_landmark): right, moved_right, accuracy_right and _wrong.
+AGREES = {'seed': lambda r: r['chosen'] == r['gold'],          # the chosen start heading is the gold one
+          'first_move': lambda r: r['moved'] == r['gold']}   # the chosen route's first move faces it
 
-    ``right``: the chosen start heading is the gold one; ``moved_right``: the chosen route's first
-    move faces the gold start heading; the accuracies: of the rows where the chosen start heading
-    is the gold one, and of the others. Each a ``rate``.
+
+def table(rows):
+    """Per group of ``rows`` (all, landmark, no_landmark), per ``AGREES`` test: how often it holds.
+
+    {right, accuracy_right, accuracy_wrong}: how often the test holds, the accuracy where it holds
+    and where it does not, each a ``rate``.
     """
     groups = {'all': rows, 'landmark': [r for r in rows if r['landmark']],
               'no_landmark': [r for r in rows if not r['landmark']]}
-    return {name: {'right': rate(g, lambda r: r['chosen'] == r['gold']),
-                   'moved_right': rate(g, lambda r: r['moved'] == r['gold']),
-                   'accuracy_right': rate([r for r in g if r['chosen'] == r['gold']], lambda r: r['success']),
-                   'accuracy_wrong': rate([r for r in g if r['chosen'] != r['gold']], lambda r: r['success'])}
+    return {name: {test: {'right': rate(g, ok),
+                          'accuracy_right': rate([r for r in g if ok(r)], lambda r: r['success']),
+                          'accuracy_wrong': rate([r for r in g if not ok(r)], lambda r: r['success'])}
+                   for test, ok in AGREES.items()}
             for name, g in groups.items()}
 
 

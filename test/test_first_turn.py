@@ -4,7 +4,6 @@ The reader (helpers.models.save_reader) on the demo world, reoriented, beam 2, a
 test_beam_hand: "go forward" at the dead end (2, 1) sets off facing west (270) and stops at once;
 "turn right" in the corner (3, 0) sets off facing south (180) and stops at once.
 """
-import pytest
 from helpers.models import reader
 
 from law_nav import first_turn
@@ -42,11 +41,15 @@ def test_rows_and_table_of_the_reader():
     assert [(r['id'], r['landmark'], r['chosen'], r['gold'], r['moved'], r['success']) for r in rows] == [
         ('1-1', True, 270, 270, 270, False), ('2-1', False, 180, 180, 180, True),
         ('3-1', False, 180, 270, 180, False)]
-    table = first_turn.table(rows)
-    assert table['all']['right'] == {'n': 3, 'rate': pytest.approx(2 / 3),
-                                     'stderr': pytest.approx((2 / 27) ** 0.5)}
-    assert table['landmark']['accuracy_right'] == {'n': 1, 'rate': 0.0, 'stderr': 0.0}
-    assert table['no_landmark']['right']['rate'] == 0.5
-    assert table['no_landmark']['accuracy_right']['rate'] == 1.0
-    assert table['no_landmark']['accuracy_wrong'] == {'n': 1, 'rate': 0.0, 'stderr': 0.0}
-    assert table['no_landmark']['moved_right']['rate'] == 0.5
+    turned_first = {'landmark': True, 'chosen': 0, 'gold': 90, 'moved': 90, 'success': True}   # by hand
+    table = first_turn.table(rows + [turned_first])
+    assert table['all']['seed']['right'] == {'n': 4, 'rate': 0.5, 'stderr': 0.25}
+    landmark, no_landmark = table['landmark'], table['no_landmark']
+    assert landmark['seed']['accuracy_right'] == {'n': 1, 'rate': 0.0, 'stderr': 0.0}
+    assert landmark['seed']['accuracy_wrong'] == {'n': 1, 'rate': 1.0, 'stderr': 0.0}
+    assert landmark['first_move']['right']['rate'] == 1.0
+    assert landmark['first_move']['accuracy_right']['rate'] == 0.5
+    assert landmark['first_move']['accuracy_wrong']['n'] == 0
+    seed = no_landmark['seed']
+    assert [seed[k]['rate'] for k in ('right', 'accuracy_right', 'accuracy_wrong')] == [0.5, 1.0, 0.0]
+    assert no_landmark['first_move'] == seed
