@@ -53,6 +53,10 @@ INSTRUCTION = Topic('instruction', STRING, RELIABLE)
 OUTCOME = Topic('outcome', STRING, RELIABLE)
 PLAN = Topic('plan', 'nav_msgs/msg/Path', LATCHED)
 EPISODE = Topic('episode', STRING, LATCHED)   # law-nav record: which instruction an episode follows
+# law_nav_interfaces' typed twins of /observation and /outcome (msg_docs/interfaces.md), with their QoS
+OBSERVATION_TYPED = Topic('observation_typed', 'law_nav_interfaces/msg/Observation', LATCHED)
+OUTCOME_TYPED = Topic('outcome_typed', 'law_nav_interfaces/msg/Outcome', RELIABLE)
+FOLLOW_INSTRUCTION = 'follow_instruction'   # the planner's law_nav_interfaces/action/FollowInstruction
 RESET = 'reset'          # the sim's std_srvs/srv/Trigger service
 SIM_NODE = 'sim'         # the sim node's name (its parameters: world, start)
 PLANNER_NODE = 'planner'   # the planner node's name (its /diagnostics status is named so)

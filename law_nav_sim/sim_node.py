@@ -3,7 +3,9 @@
 Topics, service and parameters are documented in ``msg_docs/``. The node is a thin adapter:
 all bookkeeping is in ``law_nav_sim.episode.Episodes``. For RViz it also publishes the world on
 ``/map_markers``, the pose on ``/robot_pose`` and the episode's path on ``/path``
-(``law_nav_sim.rviz``), and its state on ``/diagnostics`` once a second.
+(``law_nav_sim.rviz``), and its state on ``/diagnostics`` once a second. Where
+law_nav_interfaces is installed it also publishes the observation as a typed message on
+``/observation_typed`` (``law_nav_sim.typed``); where not, one log line says so.
 """
 import json
 import math
@@ -19,7 +21,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from law_nav_sim import rviz
+from law_nav_sim import rviz, typed
 from law_nav_sim.episode import Episodes, load, pose_dict, start_pose
 from law_nav_sim.interface import (
     ACTION,
@@ -31,6 +33,7 @@ from law_nav_sim.interface import (
     EPISODE_END,
     MAP_MARKERS,
     OBSERVATION,
+    OBSERVATION_TYPED,
     PATH,
     POSE,
     RESET,
@@ -68,6 +71,9 @@ class SimNode(Node):
         self.robot_pose_pub = publisher(self, PoseStamped, ROBOT_POSE)
         self.path_pub = publisher(self, Path, PATH)
         self.diagnostics_pub = publisher(self, DiagnosticArray, DIAGNOSTICS)
+        self.typed_pub = None if typed.MISSING else publisher(self, typed.Observation, OBSERVATION_TYPED)
+        if typed.MISSING:
+            self.get_logger().info(f'no /observation_typed: {typed.MISSING}')
         self.action_sub = subscription(self, String, ACTION, self._on_action, ACTION_BACKLOG)
         self.create_service(Trigger, RESET, self._on_reset)
         self.actions = self.rejected = 0
@@ -121,6 +127,8 @@ class SimNode(Node):
     def _publish(self, observation, ended_path=None):
         """Publish an observation and its pose; /path is the episode's, or the one that just ended."""
         self.observation_pub.publish(String(data=json.dumps(observation)))
+        if self.typed_pub:
+            self.typed_pub.publish(typed.observation(observation))
         pose = observation['pose']
         self.pose_pub.publish(Pose2D(x=float(pose['x']), y=float(pose['y']),
                                      theta=math.radians(pose['heading'])))

@@ -1,10 +1,12 @@
 """The package installs the way users consume it: colcon build + ros2 run, and pip install."""
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
+from conftest import REPO
 from helpers.processes import copy_source, run, sim_process
 
 from law_nav_sim.client import connect
@@ -12,6 +14,7 @@ from law_nav_sim.client import connect
 ROS_RUN = ("from ament_index_python.packages import get_package_prefix as p; "
            "print(p('law_nav') + '/lib/law_nav/sim')")   # how `ros2 run law_nav sim` resolves
 WHERE = 'import law_nav_sim; print(law_nav_sim.__file__)'
+TYPED = 'import law_nav_interfaces.action as a; print(a.__file__, a.FollowInstruction.Goal().id == "")'
 
 
 def assert_sim_serves(command, env):
@@ -34,11 +37,13 @@ def assert_answers_help(executable, env=None):
 
 
 def test_colcon_build_and_ros2_run_resolution(tmp_path):
-    copy_source(tmp_path / 'src' / 'law_nav')
+    copy_source(tmp_path / 'src' / 'law_nav')   # and the interface package beside it (interfaces.md)
+    shutil.copytree(REPO / 'law_nav_interfaces', tmp_path / 'src' / 'law_nav_interfaces')
     built = subprocess.run([str(Path(sys.prefix) / 'bin' / 'colcon'), 'build', '--base-paths',
                             'src'], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert built.returncode == 0, built.stdout + built.stderr
     assert 'tests_require' not in built.stdout + built.stderr
+    assert 'Finished <<< law_nav_interfaces' in built.stdout
     install = tmp_path / 'install'
     for name in NODES + ('law-nav',):
         assert (install / 'law_nav' / 'lib' / 'law_nav' / name).is_file(), name
@@ -48,10 +53,11 @@ def test_colcon_build_and_ros2_run_resolution(tmp_path):
         assert (install / 'law_nav' / 'share' / 'law_nav' / data).is_file(), data
     python = sys.executable
     sourced = run(['bash', '-c', f'source install/setup.bash && {python} -c "{ROS_RUN}" && '
-                   f'{python} -c "{WHERE}" && env -0'], cwd=tmp_path)
-    executable, module, env = sourced.split('\n', 2)
+                   f"{python} -c '{WHERE}' && {python} -c '{TYPED}' && env -0"], cwd=tmp_path)
+    executable, module, typed, env = sourced.split('\n', 3)
     assert executable == str(install / 'law_nav' / 'lib' / 'law_nav' / 'sim')
     assert module.startswith(str(install))
+    assert typed.startswith(str(install / 'law_nav_interfaces')) and typed.endswith(' True')
     env = dict(kv.split('=', 1) for kv in env.split('\0') if '=' in kv)
     for name in NODES:
         assert_answers_help(install / 'law_nav' / 'lib' / 'law_nav' / name, env)

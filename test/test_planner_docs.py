@@ -5,13 +5,15 @@ import re
 from conftest import REPO
 from helpers.graph import TIMEOUT, PlannerParameters, client, planner_process
 from helpers.models import walker
+from rclpy.action import get_action_server_names_and_types_by_node
 
 from law_nav.planner.jobs import Job, outcome
 from law_nav.planner.settings import Settings
 from law_nav.ros.planner_node import CONFIGURE_TIME, RUN_TIME, START_UP
 
 DOCS = REPO / 'msg_docs'
-INFRASTRUCTURE = ('/rosout', '/parameter_events', '/planner/')   # every node has these
+# every node has these; an action's own topics (its row is the action's)
+INFRASTRUCTURE = ('/rosout', '/parameter_events', '/planner/', '/follow_instruction/_action/')
 STATUSES = {'stopped', 'max_steps', 'timeout', 'rejected', 'preempted'}
 STANDARD = {'use_sim_time', 'start_type_description_service'}   # parameters every node has
 WHEN = {'run time': RUN_TIME, 'configure': CONFIGURE_TIME, 'start-up': START_UP}   # the set column
@@ -31,7 +33,9 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
     rows = table_rows('planner.md')
     documented = {name: cells[1].split()[0].strip('`') for name, cells in rows.items()
                   if name.startswith('/') and 'topic' in cells[0]}
-    assert len(documented) == 6
+    actions = {name: cells[1].strip('`') for name, cells in rows.items() if cells[0] == 'action server'}
+    assert len(documented) == 7
+    assert actions == {'/follow_instruction': 'law_nav_interfaces/action/FollowInstruction'}
 
     def found():
         graph = (c.get_publisher_names_and_types_by_node('planner', '/')
@@ -42,6 +46,8 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
         c.spin_until(lambda: 'planner' in c.get_node_names(), 'the planner in the graph', TIMEOUT)
         # discovery reports a node's endpoints one by one: wait until all documented ones are there
         c.spin_until(lambda: set(documented) <= set(found()), 'the planner endpoints', TIMEOUT)
+        served = {name: types[0]
+                  for name, types in get_action_server_names_and_types_by_node(c, 'planner', '/')}
         graph = (c.get_publisher_names_and_types_by_node('planner', '/')
                  + c.get_subscriber_names_and_types_by_node('planner', '/'))
         parameters = PlannerParameters(c)
@@ -50,7 +56,8 @@ def test_every_endpoint_and_parameter_of_the_planner_is_documented():
     endpoints = {name: types[0] for name, types in graph if not name.startswith(INFRASTRUCTURE)}
     assert {name: rows[name][1].split()[0].strip('`') for name in endpoints} == endpoints
     assert endpoints == documented   # both ways: nothing undocumented, nothing documented missing
-    for name in endpoints:
+    assert served == actions
+    for name in {**endpoints, **actions}:
         assert (DOCS / f'{name[1:]}.md').is_file()
     assert set(described) == {'model', 'speaker', 'threads', 'autostart', *Settings.descriptions()}
     for name, (default, _) in Settings.descriptions().items():

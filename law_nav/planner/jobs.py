@@ -8,11 +8,13 @@ from law_nav_sim.world import Pose
 QUOTE = 200          # characters of an over-long instruction echoed back in its outcome
 
 
-@dataclass
+@dataclass(eq=False)   # each instruction is itself: two with the same fields are not one
 class Job:
     """One instruction: its id, text and sentences, and the observation seq it must start from.
 
-    ``settings`` and ``reranker`` are the planner's when it arrived: its run keeps them.
+    ``settings`` and ``reranker`` are the planner's when it arrived: its run keeps them. ``watch``,
+    if given, follows it: ``watch.step(action, pose, sentence)`` after each move (``Run.sentence``),
+    ``watch.ended(outcome)`` once its outcome is sent.
     """
 
     id: str
@@ -24,6 +26,7 @@ class Job:
     finished: bool = False  # set once its outcome is sent
     settings: object = None   # settings.Settings
     reranker: object = None   # decoding.Rerank, or None: the beam's best route
+    watch: object = None      # e.g. the action goal it serves
 
 
 @dataclass
@@ -49,6 +52,10 @@ class Run:
         if self.views is not None:
             self.views.append(observation['view'])
         self.seq = observation['seq']
+
+    def sentence(self):
+        """The sentence the latest move belongs to: 0 for the first, -1 for a reoriented start's turns."""
+        return -1 if len(self.actions) <= self.turns else len(self.ends)
 
 
 class Interrupted(Exception):

@@ -37,8 +37,8 @@ class Planner(LockStep):
     lost); ``log(text)`` reports internal errors; ``send_plan(poses)``, if given, gets the planned
     poses of each sentence as beam decoding starts executing it; ``reranker`` (``decoding.Rerank``),
     if given, lets a speaker choose among beam decoding's final routes. Feed it with ``observe``
-    and ``instruct`` from any thread, ``change`` the settings from any thread; ``close`` stops the
-    worker.
+    and ``instruct`` from any thread, ``change`` the settings and ``cancel`` an instruction from any
+    thread; ``close`` stops the worker.
     """
 
     def __init__(self, policy, settings, send_action, send_outcome, can_send=lambda: True,
@@ -57,19 +57,28 @@ class Planner(LockStep):
         self._thread.start()
 
     # -- instructions ------------------------------------------------------------------------
-    def instruct(self, data):
-        """Take the data of one /instruction message: run, queue, preempt or reject it."""
+    def instruct(self, data, watch=None):
+        """Take the data of one /instruction message: run, queue, preempt or reject it.
+
+        ``watch``, if given, follows the instruction (``jobs.Job``). Return its id.
+        """
         with self._cv:
-            job, problem = self._parse(data)
+            job, problem = self._parse(data, watch)
             ended = []
             if not problem:
                 problem = self._admit(job, ended)
             if problem:
-                ended.append(outcome(job, 'rejected', problem, max_chars=job.settings.max_chars))
+                ended.append((job, outcome(job, 'rejected', problem, max_chars=job.settings.max_chars)))
             self._cv.notify_all()
-        for done in ended:
-            self._send_outcome(done)
+        for other, done in ended:
+            self._end(other, done)
         return job.id
+
+    def _end(self, job, done):
+        """Send the outcome ``done`` of ``job``, then tell its watch."""
+        self._send_outcome(done)
+        if job.watch is not None:
+            job.watch.ended(done)
 
     def _admit(self, job, ended):
         """Queue ``job`` under the busy policy; return why it is rejected, or ''."""
@@ -91,24 +100,39 @@ class Planner(LockStep):
                 other.cancel = f'preempted by instruction {job.id}'
             while self._pending:   # never started: they end here
                 other = self._pending.popleft()
-                ended.append(outcome(other, 'preempted', other.cancel))
+                ended.append((other, outcome(other, 'preempted', other.cancel)))
         self._pending.append(job)
         return ''
 
-    def _parse(self, data):
+    def _parse(self, data, watch=None):
         """``parse_instruction`` in the model's language; an automatic id if none; the settings now."""
         job, problem = parse_instruction(data, self.language.split_sentences)
         if job.id is None:
             job.id = f'{AUTO_ID}{next(self._ids)}'
-        job.settings, job.reranker = self.settings, self.reranker
+        job.settings, job.reranker, job.watch = self.settings, self.reranker, watch
         return job, problem
 
-    def reject(self, data, reason):
+    def reject(self, data, reason, watch=None):
         """Answer the data of one /instruction message with a ``rejected`` outcome; return its id."""
         with self._cv:
-            job, _ = self._parse(data)
-        self._send_outcome(outcome(job, 'rejected', reason, max_chars=job.settings.max_chars))
+            job, _ = self._parse(data, watch)
+        self._end(job, outcome(job, 'rejected', reason, max_chars=job.settings.max_chars))
         return job.id
+
+    def cancel(self, watch, reason):
+        """End the instruction ``watch`` follows ``preempted`` for ``reason`` (nothing if it ended).
+
+        A queued one ends at once; a running one at its next step, as when a newer one preempts it.
+        """
+        with self._cv:
+            queued = next((job for job in self._pending if job.watch is watch), None)
+            if queued is not None:
+                self._pending.remove(queued)
+            elif self._current is not None and self._current.watch is watch:
+                self._current.cancel = reason
+            self._cv.notify_all()
+        if queued is not None:
+            self._end(queued, outcome(queued, 'preempted', reason))
 
     def change(self, settings, reranker=None):
         """Take ``settings`` and ``reranker`` for the instructions that arrive from now on.
@@ -126,14 +150,14 @@ class Planner(LockStep):
         Wait until their outcomes are sent (at most ``timeout`` seconds); return whether they were.
         """
         with self._cv:
-            ended = [outcome(job, 'preempted', reason) for job in self._pending]
+            ended = [(job, outcome(job, 'preempted', reason)) for job in self._pending]
             self._pending.clear()
             running = self._current
             if running is not None:
                 running.cancel = reason
             self._cv.notify_all()
-        for done in ended:
-            self._send_outcome(done)
+        for job, done in ended:
+            self._end(job, done)
         with self._cv:
             return self._cv.wait_for(lambda: running is None or running.finished, timeout)
 
@@ -167,7 +191,7 @@ class Planner(LockStep):
             with self._cv:
                 self._current = None
             if not self._closing:
-                self._send_outcome(done)
+                self._end(job, done)
             with self._cv:
                 job.finished = True
                 self._cv.notify_all()
@@ -254,6 +278,8 @@ class Planner(LockStep):
         """Execute one move; record it and the pose it led to; return its observation."""
         observation = self._act(run, action)
         run.saw(observation, action)
+        if run.job.watch is not None:
+            run.job.watch.step(action, observation['pose'], run.sentence())
         return observation
 
     def _finish(self, run, capped):

@@ -13,7 +13,9 @@ exits. The settings (``law_nav.planner.settings``) may be set at run time, for t
 that arrive from then on; ``model``, ``speaker`` and ``threads`` only while unconfigured. It
 publishes ``/diagnostics`` once a second in every state, and with ``decode:=beam`` its plan for the
 running sentence on ``/plan``. Beam decoding is ``law-nav evaluate``'s (``law_nav.decoding``),
-reranked by the ``speaker`` when there is one for the model's fold.
+reranked by the ``speaker`` when there is one for the model's fold. Where law_nav_interfaces is
+installed it also serves the ``follow_instruction`` action (``law_nav.ros.follow_action``) and
+publishes each outcome as a typed message on ``/outcome_typed``; where not, one log line says so.
 """
 import itertools
 import json
@@ -37,7 +39,9 @@ from law_nav.model_files import ModelError, package_folders, training_maps
 from law_nav.planner.jobs import count
 from law_nav.planner.settings import Settings
 from law_nav.planner.worker import Planner, loaded_worlds
+from law_nav.ros.follow_action import FollowServer
 from law_nav_sim import interface, rviz
+from law_nav_sim import typed as messages
 from law_nav_sim.node_main import run_node
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
@@ -181,6 +185,10 @@ class PlannerNode(LifecycleNode):
         self.steps = StepTimer()
         self._ids = itertools.count(1)   # automatic instruction ids, unique for the node's life
         self._endpoints = []
+        self._follow = None   # the follow_instruction action server, while configured
+        if messages.MISSING:
+            self.get_logger().info(f'the follow_instruction action and /outcome_typed are off: '
+                                   f'{messages.MISSING}; /instruction and /outcome (JSON) serve every client')
         self.diagnostics_pub = interface.publisher(self, DiagnosticArray, interface.DIAGNOSTICS)
         self.create_timer(interface.DIAGNOSTICS_PERIOD, self._publish_diagnostics)
         self._raise = autostart   # a failed configure at start-up raises instead of logging
@@ -255,6 +263,11 @@ class PlannerNode(LifecycleNode):
                                                       self._on_observation, interface.EVERY_OBSERVATION)
         self._endpoints = [self.action_pub, self.outcome_pub, self.plan_pub, self.observation_sub,
                            interface.subscription(self, String, interface.INSTRUCTION, self._on_instruction)]
+        if not messages.MISSING:
+            self.outcome_typed_pub = interface.publisher(self, messages.Outcome, interface.OUTCOME_TYPED)
+            self._endpoints.append(self.outcome_typed_pub)
+            self._follow = FollowServer(self, self._instruct, lambda: self.active,
+                                        lambda watch, reason: self.planner.cancel(watch, reason))
         s = self.settings
         shown = ', '.join(f'{f.name} {getattr(s, f.name)!r}' for f in fields(s))
         self.get_logger().info(f'ready: model {self.model} ({policy.model.members} members, '
@@ -347,6 +360,9 @@ class PlannerNode(LifecycleNode):
         self._destroy_endpoints()
 
     def _destroy_endpoints(self):
+        if self._follow is not None:
+            self._follow.destroy()
+            self._follow = None
         for endpoint in self._endpoints:
             (self.destroy_publisher if hasattr(endpoint, 'publish') else
              self.destroy_subscription)(endpoint)
@@ -403,14 +419,18 @@ class PlannerNode(LifecycleNode):
             self.get_logger().warning(f'ignored an /observation that is not JSON: {msg.data[:80]!r}')
 
     def _on_instruction(self, msg):
+        self._instruct(msg.data)
+
+    def _instruct(self, data, watch=None):
+        """Hand the data of an instruction (and its ``watch``, ``jobs.Job``) to the planner."""
         if not self.active:
-            job = self.planner.reject(msg.data, 'the planner is inactive (lifecycle): activate it '
-                                                'to follow instructions')
+            job = self.planner.reject(data, 'the planner is inactive (lifecycle): activate it '
+                                            'to follow instructions', watch)
             self.get_logger().info(f'instruction {job} rejected: inactive')
             return
         self.steps.instructed()
-        job = self.planner.instruct(msg.data)
-        self.get_logger().info(f'instruction {job}: {msg.data[:80]!r}')
+        job = self.planner.instruct(data, watch)
+        self.get_logger().info(f'instruction {job}: {data[:80]!r}')
 
     def _send_action(self, action):
         self.action_pub.publish(String(data=action))
@@ -418,6 +438,8 @@ class PlannerNode(LifecycleNode):
 
     def _send_outcome(self, outcome):
         self.outcome_pub.publish(String(data=json.dumps(outcome)))
+        if not messages.MISSING:
+            self.outcome_typed_pub.publish(messages.outcome(outcome))
         self.served += 1
         self.get_logger().info(f'instruction {outcome["id"]}: {outcome["status"]}: {outcome["reason"]}')
 
