@@ -28,7 +28,9 @@ RELIABLE = Qos(1000, False)
 # /observation as the planner reads it: the latest on joining (transient local), then every one,
 # even while callbacks fall behind (a reset and the answer just before it both arrive).
 EVERY_OBSERVATION = Qos(100, True)
-DIAGNOSTICS_PERIOD = 1.0   # seconds between /diagnostics messages
+DIAGNOSTICS_PERIOD = 1.0   # seconds between /diagnostics messages (and /tf's repeats)
+# /tf as tf2_ros' TransformBroadcaster offers it (RViz subscribes so: reliable, volatile, depth 100)
+TF_QOS = Qos(100, False)
 
 STRING, POSE2D = 'std_msgs/msg/String', 'geometry_msgs/msg/Pose2D'
 
@@ -56,6 +58,7 @@ EPISODE = Topic('episode', STRING, LATCHED)   # law-nav record: which instructio
 # law_nav_interfaces' typed twins of /observation and /outcome (msg_docs/interfaces.md), with their QoS
 OBSERVATION_TYPED = Topic('observation_typed', 'law_nav_interfaces/msg/Observation', LATCHED)
 OUTCOME_TYPED = Topic('outcome_typed', 'law_nav_interfaces/msg/Outcome', RELIABLE)
+TF = Topic('tf', 'tf2_msgs/msg/TFMessage', TF_QOS)   # the sim's map -> base_link (msg_docs/tf.md)
 FOLLOW_INSTRUCTION = 'follow_instruction'   # the planner's law_nav_interfaces/action/FollowInstruction
 RESET = 'reset'          # the sim's std_srvs/srv/Trigger service
 SIM_NODE = 'sim'         # the sim node's name (its parameters: world, start)

@@ -8,7 +8,7 @@ documents the topics; ``rviz/law_nav.rviz`` displays them.
 import math
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped, Quaternion
+from geometry_msgs.msg import Point, PoseStamped, Quaternion, TransformStamped, Vector3
 from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
@@ -17,6 +17,7 @@ from law_nav_sim import palette
 from law_nav_sim.interface import RVIZ_TOPICS
 
 FRAME = 'map'
+ROBOT_FRAME = 'base_link'    # the robot's frame: its map -> base_link transform is the pose (/tf)
 TOPICS = {f'/{t.name}': t.type for t in RVIZ_TOPICS}   # topic: message type, as RViz and `ros2 topic` name it
 FLOOR_COLOURS = {floor: palette.rgb(colour) for floor, colour in palette.FLOOR_COLOURS.items()}   # hall RGB
 WALL_COLOURS = {'butterfly': (1.00, 0.55, 0.00), 'fish': (0.00, 0.75, 0.75),
@@ -56,6 +57,15 @@ def pose_stamped(pose, stamp):
     x, y, heading = (pose['x'], pose['y'], pose['heading']) if isinstance(pose, dict) else pose
     msg = PoseStamped(header=Header(frame_id=FRAME, stamp=stamp))
     msg.pose.position, msg.pose.orientation = point(x, y), quaternion(heading)
+    return msg
+
+
+def transform(pose, stamp):
+    """The ``map`` -> ``base_link`` TransformStamped of a pose dict {x, y, heading}."""
+    at = point(pose['x'], pose['y'])
+    msg = TransformStamped(header=Header(frame_id=FRAME, stamp=stamp), child_frame_id=ROBOT_FRAME)
+    msg.transform.translation = Vector3(x=at.x, y=at.y, z=at.z)
+    msg.transform.rotation = quaternion(pose['heading'])
     return msg
 
 

@@ -3,9 +3,10 @@
 Topics, service and parameters are documented in ``msg_docs/``. The node is a thin adapter:
 all bookkeeping is in ``law_nav_sim.episode.Episodes``. For RViz it also publishes the world on
 ``/map_markers``, the pose on ``/robot_pose`` and the episode's path on ``/path``
-(``law_nav_sim.rviz``), and its state on ``/diagnostics`` once a second. Where
-law_nav_interfaces is installed it also publishes the observation as a typed message on
-``/observation_typed`` (``law_nav_sim.typed``); where not, one log line says so.
+(``law_nav_sim.rviz``), and its state on ``/diagnostics`` once a second. Where the optional
+packages are installed it also publishes the observation as a typed message on
+``/observation_typed`` (law_nav_interfaces, ``law_nav_sim.typed``) and the robot's ``map`` ->
+``base_link`` transform on ``/tf`` (tf2_msgs: ``msg_docs/tf.md``); where not, one log line says so.
 """
 import json
 import math
@@ -39,11 +40,18 @@ from law_nav_sim.interface import (
     RESET,
     ROBOT_POSE,
     SIM_NODE,
+    TF,
     publisher,
     subscription,
 )
 from law_nav_sim.node_main import run_node
 from law_nav_sim.world import WorldError
+
+try:
+    from tf2_msgs.msg import TFMessage  # a ROS 2 install has it; the PyPI wheels do not
+    NO_TF = ''
+except ImportError as e:
+    NO_TF = f'tf2_msgs is not installed ({e}; a ROS 2 Jazzy install has it: msg_docs/tf.md)'
 
 PARAMETERS = {   # name: (default, description)
     'world': (DEFAULT_WORLD, 'world to load on /reset: grid, jelly, l (SAIL corpus, from '
@@ -72,12 +80,16 @@ class SimNode(Node):
         self.path_pub = publisher(self, Path, PATH)
         self.diagnostics_pub = publisher(self, DiagnosticArray, DIAGNOSTICS)
         self.typed_pub = None if typed.MISSING else publisher(self, typed.Observation, OBSERVATION_TYPED)
-        if typed.MISSING:
-            self.get_logger().info(f'no /observation_typed: {typed.MISSING}')
+        self.tf_pub = None if NO_TF else publisher(self, TFMessage, TF)
+        for off, why in (('/observation_typed', typed.MISSING), ('/tf', NO_TF)):
+            if why:
+                self.get_logger().info(f'no {off}: {why}')
         self.action_sub = subscription(self, String, ACTION, self._on_action, ACTION_BACKLOG)
         self.create_service(Trigger, RESET, self._on_reset)
         self.actions = self.rejected = 0
         self.create_timer(DIAGNOSTICS_PERIOD, self._publish_diagnostics)
+        if self.tf_pub:   # repeated with a fresh stamp, as a transform broadcaster does
+            self.create_timer(DIAGNOSTICS_PERIOD, self._publish_tf)
         self._publish_map()
         self._publish(first)
         self.get_logger().info(f'ready: world {first["world"]}, start {self._start_param()}')
@@ -136,6 +148,13 @@ class SimNode(Node):
         self.robot_pose_pub.publish(rviz.pose_stamped(pose, stamp))
         poses = ended_path or [pose_dict(p) for p in self.episodes.path]
         self.path_pub.publish(rviz.path(poses, stamp))
+        self._publish_tf()
+
+    def _publish_tf(self):
+        """The robot's map -> base_link transform on /tf, stamped now (if tf2_msgs is installed)."""
+        if self.tf_pub:
+            stamp = self.get_clock().now().to_msg()
+            self.tf_pub.publish(TFMessage(transforms=[rviz.transform(pose_dict(self.episodes.pose), stamp)]))
 
     def _publish_map(self):
         self.markers_pub.publish(rviz.map_markers(self.episodes.world,

@@ -6,6 +6,7 @@ import sys
 import time
 
 from conftest import REPO, needs_corpus
+from helpers import tf2
 from helpers.processes import sim_process
 
 from law_nav_sim.client import connect
@@ -37,7 +38,7 @@ def test_examples_are_what_the_sim_publishes():
 def test_every_topic_service_and_parameter_is_documented():
     index = (DOCS / 'README.md').read_text()
     rows = dict(re.findall(r'^\| `(/\w+)` \| [^|]+ \| `([\w/]+)`', index, re.M))
-    with sim_process(), connect('law_nav_docs') as client:
+    with sim_process(env=tf2.env()), connect('law_nav_docs') as client:   # with its /tf
         # endpoints can be matched before the graph knows the node's name
         client.spin_until(lambda: 'sim' in client.get_node_names(), 'the sim in the graph')
         deadline = time.monotonic() + 30   # discovery reports a node's endpoints one by one

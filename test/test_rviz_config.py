@@ -35,6 +35,8 @@ def test_the_config_shows_every_rviz_topic_with_its_type_and_nothing_else():
             shown[topic['Value']] = DISPLAY_TYPES[display['Class']]
             assert topic['Reliability Policy'] == 'Reliable'
             assert topic['Durability Policy'] == 'Transient Local'   # all of them are latched
+    [tf] = [d for d in manager['Displays'] if d['Class'] == 'rviz_default_plugins/TF']   # /tf: tf.md
+    assert tf['Enabled'] and tf['Frames']['All Enabled']
     published = documented_topics()
     assert shown == {t: kind for t, kind in rviz.TOPICS.items() if t != '/diagnostics'}
     assert {t: published.get(t) for t in shown} == shown

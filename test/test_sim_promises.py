@@ -7,6 +7,7 @@ import pytest
 import rclpy
 from conftest import REPO, needs_corpus
 from geometry_msgs.msg import Pose2D
+from helpers import tf2
 from helpers.processes import SIM, sim_process
 from rclpy.context import Context
 from rclpy.event_handler import PublisherEventCallbacks
@@ -28,7 +29,7 @@ def documented():
 
 
 def test_a_namespace_moves_every_topic_and_service():
-    with sim_process(command=SIM + ['--ros-args', '-r', '__ns:=/robot1']):
+    with sim_process(command=SIM + ['--ros-args', '-r', '__ns:=/robot1'], env=tf2.env()):   # with /tf
         context = Context()
         rclpy.init(context=context)
         try:
