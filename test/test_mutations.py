@@ -30,6 +30,8 @@ class Mutation(NamedTuple):
 SCORE_EPISODE = 'test/test_score.py::test_an_episode_that_did_not_finish_is_never_scored'
 SCORE_FIRST = 'test/test_score.py::test_the_first_finished_episode_of_an_example_is_the_one_scored'
 PREEMPT_ALL = 'test/test_planner.py::test_preempt_all_ends_the_running_and_every_queued_instruction_preempted'
+WATCH = ('test/test_planner.py::'
+         'test_a_watch_sees_every_move_and_the_one_outcome_and_cancel_ends_its_instruction_preempted')
 BEAM_WHOLE = 'test/test_beam_hand.py::test_a_sentences_whole_final_beam_is_the_hand_worked_one'
 BEAM_PARAGRAPH = 'test/test_beam_hand.py::test_the_best_paragraph_goes_on_from_a_worse_first_sentence_end'
 MUTATIONS = {
@@ -49,12 +51,18 @@ MUTATIONS = {
         'law_nav/corpus.py', '''TOKEN = re.compile(r"[\\w'-]+")''', '''TOKEN = re.compile(r"\\w+")''',
         ('test/test_words.py::test_english_words_keep_their_apostrophes_and_hyphens',
          'test/test_words.py::test_the_planner_reads_words_with_apostrophes_and_hyphens_whole')),
+    'an action goal never ends: the watch is not told the outcome': Mutation(
+        'law_nav/planner/worker.py', 'job.watch.ended(done)', 'None', (WATCH,)),
+    'cancel leaves a queued instruction in the queue': Mutation(
+        'law_nav/planner/worker.py', 'self._pending.remove(queued)', 'None', (WATCH,)),
     'deactivate: queued instructions dropped without an outcome': Mutation(
-        'law_nav/planner/worker.py', "ended = [outcome(job, 'preempted', reason) for job in self._pending]",
+        'law_nav/planner/worker.py',
+        "ended = [(job, outcome(job, 'preempted', reason)) for job in self._pending]",
         'ended = []', (PREEMPT_ALL,)),
     'deactivate: queued instructions preempted as rejected': Mutation(
-        'law_nav/planner/worker.py', "ended = [outcome(job, 'preempted', reason) for job in self._pending]",
-        "ended = [outcome(job, 'rejected', reason) for job in self._pending]", (PREEMPT_ALL,)),
+        'law_nav/planner/worker.py',
+        "ended = [(job, outcome(job, 'preempted', reason)) for job in self._pending]",
+        "ended = [(job, outcome(job, 'rejected', reason)) for job in self._pending]", (PREEMPT_ALL,)),
     'beam: the search ends once the best finished hypothesis beats the live ones, not the k-th': Mutation(
         'law_nav/beam_search.py', 'self.finished[beam - 1].score >= keep[0][1].score',
         'self.finished[0].score >= keep[0][1].score', (BEAM_WHOLE, BEAM_PARAGRAPH)),

@@ -286,3 +286,43 @@ def test_greedy_rejects_an_instruction_that_asks_to_reorient():
     out = loop.run('{"id": "f", "text": "go forward", "reorient": false}')
     assert (out['status'], out['actions']) == ('stopped', WALK)
     loop.planner.close()
+
+
+class Watch:
+    """What the follow_instruction action's goal sees of its instruction (jobs.Job.watch)."""
+
+    def __init__(self):
+        self.steps, self.outcomes = [], []
+
+    def step(self, action, pose, sentence):
+        self.steps.append((action, pose, sentence))
+
+    def ended(self, outcome):
+        self.outcomes.append(outcome)
+
+
+def test_a_watch_sees_every_move_and_the_one_outcome_and_cancel_ends_its_instruction_preempted():
+    loop = InProcess(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    watch = Watch()
+    loop.planner.instruct('{"id": "W", "text": "go forward. go forward"}', watch)
+    out = loop.outcomes.get(timeout=60)
+    assert watch.outcomes == [out] and out['actions'] == WALK
+    assert watch.steps == [('forward', p, 0) for p in out['poses'][1:]]   # the second sentence: no move
+
+    loop = Unanswered(load_policy(walker()))
+    loop.reset('demo', [0, 0, 90])
+    running, queued, other = Watch(), Watch(), Watch()
+    loop.planner.instruct('{"id": "A", "text": "go forward"}', running)
+    assert loop.sent.get(timeout=60) == 'forward'   # A's first action, unanswered: A is running
+    loop.planner.instruct('{"id": "B", "text": "go forward"}', queued)
+    loop.planner.cancel(queued, 'canceled')        # a queued one ends at once
+    assert [(o['id'], o['status'], o['reason']) for o in queued.outcomes] == [('B', 'preempted', 'canceled')]
+    loop.planner.cancel(other, 'canceled')         # a watch of no instruction: nothing happens
+    assert loop.planner.status() == {'running': 'A', 'waiting': 0}
+    loop.planner.cancel(running, 'canceled')       # the running one at its next step
+    assert loop.outcomes.get(timeout=60)['id'] == 'B'
+    out = loop.outcomes.get(timeout=60)
+    assert (out['id'], out['status'], out['reason']) == ('A', 'preempted', 'canceled')
+    assert running.outcomes == [out] and other.outcomes == [] and loop.outcomes.empty()
+    loop.planner.close()
