@@ -137,23 +137,26 @@ class SimNode(Node):
         return response
 
     def _publish(self, observation, ended_path=None):
-        """Publish an observation and its pose; /path is the episode's, or the one that just ended."""
+        """Publish an observation and its pose; /path is the episode's, or the one that just ended.
+
+        The stamped messages carry the moment the observation is published (taken before it is).
+        """
+        stamp = self.get_clock().now().to_msg()
         self.observation_pub.publish(String(data=json.dumps(observation)))
-        if self.typed_pub:
-            self.typed_pub.publish(typed.observation(observation))
         pose = observation['pose']
         self.pose_pub.publish(Pose2D(x=float(pose['x']), y=float(pose['y']),
                                      theta=math.radians(pose['heading'])))
-        stamp = self.get_clock().now().to_msg()
         self.robot_pose_pub.publish(rviz.pose_stamped(pose, stamp))
         poses = ended_path or [pose_dict(p) for p in self.episodes.path]
         self.path_pub.publish(rviz.path(poses, stamp))
-        self._publish_tf()
+        self._publish_tf(stamp)
+        if self.typed_pub:
+            self.typed_pub.publish(typed.observation(observation))
 
-    def _publish_tf(self):
-        """The robot's map -> base_link transform on /tf, stamped now (if tf2_msgs is installed)."""
+    def _publish_tf(self, stamp=None):
+        """Publish the robot's map -> base_link transform on /tf, stamped ``stamp`` or now (with tf2_msgs)."""
         if self.tf_pub:
-            stamp = self.get_clock().now().to_msg()
+            stamp = stamp or self.get_clock().now().to_msg()
             self.tf_pub.publish(TFMessage(transforms=[rviz.transform(pose_dict(self.episodes.pose), stamp)]))
 
     def _publish_map(self):

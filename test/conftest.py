@@ -125,7 +125,7 @@ ROS_MODULES = {'test_sim_node', 'test_sim_promises', 'test_sim_startup', 'test_s
                'test_planner_reset', 'test_planner_demo', 'test_planner_lifecycle', 'test_planner_mandarin',
                'test_planner_startup', 'test_planner_packaging', 'test_packaging', 'test_bag_recorder',
                'test_bag_record', 'test_node_shutdown', 'test_soak', 'test_launch', 'test_discovery_server',
-               'test_bench_planner', 'test_planner_parameters'}
+               'test_bench_planner', 'test_planner_parameters', 'test_follow_action', 'test_sim_tf'}
 
 
 def pytest_configure(config):

@@ -312,17 +312,17 @@ def test_a_watch_sees_every_move_and_the_one_outcome_and_cancel_ends_its_instruc
 
     loop = Unanswered(load_policy(walker()))
     loop.reset('demo', [0, 0, 90])
-    running, queued, other = Watch(), Watch(), Watch()
-    loop.planner.instruct('{"id": "A", "text": "go forward"}', running)
+    first, queued, other = Watch(), Watch(), Watch()
+    loop.planner.instruct('{"id": "A", "text": "go forward"}', first)
     assert loop.sent.get(timeout=60) == 'forward'   # A's first action, unanswered: A is running
     loop.planner.instruct('{"id": "B", "text": "go forward"}', queued)
     loop.planner.cancel(queued, 'canceled')        # a queued one ends at once
     assert [(o['id'], o['status'], o['reason']) for o in queued.outcomes] == [('B', 'preempted', 'canceled')]
     loop.planner.cancel(other, 'canceled')         # a watch of no instruction: nothing happens
     assert loop.planner.status() == {'running': 'A', 'waiting': 0}
-    loop.planner.cancel(running, 'canceled')       # the running one at its next step
+    loop.planner.cancel(first, 'canceled')         # the running one at its next step
     assert loop.outcomes.get(timeout=60)['id'] == 'B'
     out = loop.outcomes.get(timeout=60)
     assert (out['id'], out['status'], out['reason']) == ('A', 'preempted', 'canceled')
-    assert running.outcomes == [out] and other.outcomes == [] and loop.outcomes.empty()
+    assert first.outcomes == [out] and other.outcomes == [] and loop.outcomes.empty()
     loop.planner.close()
