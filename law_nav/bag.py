@@ -11,6 +11,7 @@ each storage file) and every MCAP channel carries its ``topic_type_hash`` (RIHS0
 ``offered_qos_profiles``.
 """
 import copy
+import importlib.util
 import shutil
 from importlib.metadata import version
 from io import StringIO
@@ -41,13 +42,17 @@ from law_nav_sim.interface import (
     OUTCOME,
     POSE,
     RVIZ_TOPICS,
+    TF,
 )
 
 # topic -> (type, latched, depth): law_nav's topics, then the RViz ones (a bag replays into RViz), with
 # the QoS their publishers offer (law_nav_sim.interface), recorded in metadata.yaml so that a player
 # offers the same. Latched topics are reliable + transient local; the others reliable + volatile.
+# /tf where tf2_msgs is installed (a ROS 2 install; the sim publishes it only there: msg_docs/tf.md).
+WITH_TF = importlib.util.find_spec('tf2_msgs') is not None
 TOPICS = {f'/{t.name}': (t.type, t.qos.latched, t.qos.depth)
-          for t in (EPISODE, INSTRUCTION, OBSERVATION, POSE, ACTION, EPISODE_END, OUTCOME, *RVIZ_TOPICS)}
+          for t in (EPISODE, INSTRUCTION, OBSERVATION, POSE, ACTION, EPISODE_END, OUTCOME, *RVIZ_TOPICS,
+                    *(TF,) * WITH_TF)}
 STORAGES = {'mcap': (StoragePlugin.MCAP, '.mcap'), 'sqlite3': (StoragePlugin.SQLITE3, '.db3')}
 PARTIAL = '.partial'   # storage files being written, inside the bag directory
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

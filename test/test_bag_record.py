@@ -10,10 +10,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from builtin_interfaces.msg import Time
 from conftest import REPO, needs_corpus
+from helpers import tf2
 from helpers.models import HELD_OUT, held_out_model, mandarin_model
 from helpers.processes import LAW_NAV
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -45,11 +47,11 @@ def models(tmp_path_factory):
     return folder
 
 
-def record(models, path, *options, maps=(HELD_OUT,)):
+def record(models, path, *options, maps=(HELD_OUT,), env=None):
     return subprocess.Popen(LAW_NAV + ['record', '--models', str(models), '--bag', str(path), *options]
                             + [a for m in maps for a in ('--map', m)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=die_with_parent)
+                            preexec_fn=die_with_parent, env=env)
 
 
 def finish(proc, timeout=TIMEOUT):
@@ -269,6 +271,27 @@ def test_a_bag_holds_the_rviz_topics_with_their_qos_and_reads_back_as_bag_md_sho
                 else f'{t} {topic} {len(m.markers)} markers'
                 for topic, t, m in found if topic in ('/robot_pose', '/map_markers')]
     assert done.stdout.splitlines() == topics + messages
+
+
+def test_where_tf2_msgs_is_installed_the_bag_holds_the_robots_transform_on_tf(models, tmp_path):
+    """With tf2_msgs (here the test build of msg_docs/tf.md) the sim publishes /tf and record records
+    it with its QoS: map -> base_link at every pose the robot took, in order."""
+    path = tmp_path / 'tf'
+    status, _, err = finish(record(models, path, '--limit', '2', env=tf2.env()))
+    assert status == 0, err
+    with Reader(path) as reader:
+        offered = {c.topic: (c.msgtype, c.ext.offered_qos_profiles) for c in reader.connections}
+    msgtype, [qos] = offered['/tf']
+    assert (msgtype, qos.reliability, qos.durability, qos.depth) == \
+        ('tf2_msgs/msg/TFMessage', QosReliability.RELIABLE, QosDurability.VOLATILE, 100)
+    found = list(bag.messages(path, ('/tf', '/observation')))
+    transforms = [t for name, _, m in found if name == '/tf' for t in m.transforms]
+    assert {(t.header.frame_id, t.child_frame_id) for t in transforms} == {('map', 'base_link')}
+    poses = iter(sail_pose(SimpleNamespace(position=t.transform.translation,
+                                           orientation=t.transform.rotation)) for t in transforms)
+    observed = [json.loads(m.data)['pose'] for name, _, m in found if name == '/observation']
+    moves = [p for p, before in zip(observed[1:], observed) if p != before]   # after start-up
+    assert len(moves) > 3 and all(p in poses for p in moves), (observed, transforms)   # in order
 
 
 def test_a_killed_planner_is_reported_and_resume_completes_the_bag(models, tmp_path):
