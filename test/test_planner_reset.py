@@ -14,7 +14,9 @@ from helpers.processes import sim_process
 from law_nav.ros.planner_client import planner_client
 from law_nav_sim.world import Pose, load_world
 
-PARAGRAPH = ['go forward'] * 30     # the wanderer never stops: 30 sentences x max_steps moves
+# The wanderer never stops: 300 sentences x max_steps moves, so that the reset lands mid-run even
+# when it takes a loaded machine seconds (with 30 sentences a CI run once finished all 150 first).
+PARAGRAPH = ['go forward'] * 300
 MAX_STEPS = 5
 ROUNDS = int(os.environ.get('LAW_NAV_RESET_ROUNDS', 15))
 
