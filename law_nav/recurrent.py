@@ -112,7 +112,7 @@ class Shrinking:
 
     A row whose sentences have all ended need not run: with the rows in this order the ones still
     running at step t are the first ``active[t]``, so a step is a product with a prefix of the
-    weights (``Recurrent``) and every per-step tensor a prefix of the sorted ones.
+    weights (``Reused``) and every per-step tensor a prefix of the sorted ones.
     """
 
     def __init__(self, steps, total):
