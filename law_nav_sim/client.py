@@ -15,6 +15,7 @@ from std_srvs.srv import Trigger
 from law_nav_sim.interface import ACTION, EPISODE_END, OBSERVATION, RESET, SIM_NODE, publisher, subscription
 
 TIMEOUT = 30.0   # seconds; generous, for a loaded machine
+RESEND = 5.0     # seconds without a response before a parameter request is sent again (call_resending)
 
 
 class SimClient(Node):
@@ -74,11 +75,33 @@ class SimClient(Node):
         self.spin_until(future.done, what, timeout)
         return future.result()
 
+    def call_resending(self, send, what, timeout=TIMEOUT):
+        """Return the result of the request ``send()`` makes (it returns a future), re-sent every RESEND s.
+
+        A sim killed and restarted leaves its old service endpoints in discovery until their lease
+        ends, so a service looks ready while the new sim has not yet matched it: the request is lost
+        and no response ever comes. Only a request that may be repeated is sent so (setting a
+        parameter to a value; not /reset, which starts an episode); the first response is returned.
+        """
+        deadline = time.monotonic() + timeout
+        futures = []
+        while not any(f.done() for f in futures):
+            futures.append(send())
+            try:
+                self.spin_until(lambda: any(f.done() for f in futures), what,
+                                min(RESEND, max(0.0, deadline - time.monotonic())))
+            except TimeoutError:
+                if time.monotonic() >= deadline:
+                    raise TimeoutError(f'no {what} within {timeout} s ({len(futures)} requests sent)') \
+                        from None
+        return next(f for f in futures if f.done()).result()
+
     def set_parameters(self, timeout=TIMEOUT, **values):
         """Set sim parameters one by one, in the order given; return their SetParametersResults."""
         self.spin_until(self.parameters.services_are_ready, 'sim parameter services', timeout)
-        future = self.parameters.set_parameters([Parameter(k, value=v) for k, v in values.items()])
-        return self.call(future, 'set_parameters response', timeout).results
+        parameters = [Parameter(k, value=v) for k, v in values.items()]
+        return self.call_resending(lambda: self.parameters.set_parameters(parameters),
+                                   'set_parameters response', timeout).results
 
     def reset(self, timeout=TIMEOUT):
         """Call ``/reset``; return the Trigger response (after its observation, if it succeeded)."""

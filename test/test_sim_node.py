@@ -1,16 +1,20 @@
 """The sim node over real DDS: a sim subprocess, driven by plain rclpy clients in this process."""
 import json
 import math
+import time
 
 import pytest
+import rclpy
 from conftest import CORPUS_REASON, MISSING, needs_corpus
 from geometry_msgs.msg import Pose2D
 from helpers.processes import sim_process
 from helpers.routes import ROUTES
+from rclpy.context import Context
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
-from law_nav_sim.client import connect
+from law_nav_sim.client import RESEND, SimClient, connect
 from law_nav_sim.interface import DEFAULT_START, LATCHED, profile
 from law_nav_sim.world import DEMO_WORLD, Pose
 
@@ -170,3 +174,45 @@ def test_hand_written_routes_over_dds(demo, name):
     assert seen[0]['pose'] == {'x': start[0], 'y': start[1], 'heading': start[2]}
     assert {i: seen[i]['view'] for i in views} == views
     assert [o['seq'] for o in seen] == list(range(seen[0]['seq'], seen[0]['seq'] + len(steps) + 1))
+
+
+def test_a_request_lost_before_its_server_matched_is_sent_again(client):
+    """A request published while no server has matched it is lost (as to a sim just restarted whose
+    killed predecessor still looks ready): call_resending sends it again until one is answered."""
+    name = 'law_nav_test_late_server'
+    caller = client.create_client(Trigger, name)
+    sent = []
+
+    def send():
+        sent.append(time.monotonic())
+        if len(sent) == 2:   # the server appears only after the first request went nowhere
+            client.create_service(Trigger, name, lambda request, response: Trigger.Response(
+                success=True, message=f'request {len(sent)}'))
+        return caller.call_async(Trigger.Request())
+
+    response = client.call_resending(send, f'{name} response', RESEND * 6)
+    assert response.success and len(sent) >= 2
+    assert sent[1] - sent[0] == pytest.approx(RESEND, abs=1.0)
+    with pytest.raises(TimeoutError, match=r'no lost response within 1\.0 s \(1 requests sent\)'):
+        client.call_resending(lambda: client.create_client(Trigger, 'nobody').call_async(
+            Trigger.Request()), 'lost response', 1.0)
+
+
+def test_parameters_set_at_once_on_a_sim_killed_and_restarted(module_domain):
+    """Three times: kill -9 the sim, start another and at once set its start (its killed
+    predecessor's parameter services still look ready), then reset it."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        c = SimClient('law_nav_test_restarts', context=context)
+        for _ in range(3):
+            with sim_process() as sim:
+                c.observation = None   # this sim's latched observation, not the last one's
+                [result] = c.set_parameters(start=[3, 2, 0])
+                c.wait_ready()
+                assert result.successful and c.reset().success, sim.output()
+                assert c.observation['pose'] == {'x': 3, 'y': 2, 'heading': 0}
+                sim.proc.kill()
+                sim.proc.wait()
+    finally:
+        rclpy.try_shutdown(context=context)
