@@ -4,17 +4,15 @@ import math
 import time
 
 import pytest
-import rclpy
 from conftest import CORPUS_REASON, MISSING, needs_corpus
 from geometry_msgs.msg import Pose2D
 from helpers.processes import sim_process
 from helpers.routes import ROUTES
-from rclpy.context import Context
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from law_nav_sim.client import RESEND, SimClient, connect
+from law_nav_sim.client import RESEND, connect
 from law_nav_sim.interface import DEFAULT_START, LATCHED, profile
 from law_nav_sim.world import DEMO_WORLD, Pose
 
@@ -197,22 +195,3 @@ def test_a_request_lost_before_its_server_matched_is_sent_again(client):
         client.call_resending(lambda: client.create_client(Trigger, 'nobody').call_async(
             Trigger.Request()), 'lost response', 1.0)
 
-
-def test_parameters_set_at_once_on_a_sim_killed_and_restarted(module_domain):
-    """Three times: kill -9 the sim, start another and at once set its start (its killed
-    predecessor's parameter services still look ready), then reset it."""
-    context = Context()
-    rclpy.init(context=context)
-    try:
-        c = SimClient('law_nav_test_restarts', context=context)
-        for _ in range(3):
-            with sim_process() as sim:
-                c.observation = None   # this sim's latched observation, not the last one's
-                [result] = c.set_parameters(start=[3, 2, 0])
-                c.wait_ready()
-                assert result.successful and c.reset().success, sim.output()
-                assert c.observation['pose'] == {'x': 3, 'y': 2, 'heading': 0}
-                sim.proc.kill()
-                sim.proc.wait()
-    finally:
-        rclpy.try_shutdown(context=context)

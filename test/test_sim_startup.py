@@ -3,9 +3,11 @@ import signal
 import subprocess
 
 import pytest
+import rclpy
 from helpers.processes import SIM, sim_process
+from rclpy.context import Context
 
-from law_nav_sim.client import connect
+from law_nav_sim.client import SimClient, connect
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
@@ -31,3 +33,23 @@ def test_bad_launch_parameters_exit_with_a_message(params, message):
                           timeout=60)
     assert done.returncode == 1
     assert message in done.stderr and 'Traceback' not in done.stderr + done.stdout
+
+
+def test_parameters_set_at_once_on_a_sim_killed_and_restarted():
+    """Three times: kill -9 the sim, start another and at once set its start (its killed
+    predecessor's parameter services still look ready), then reset it."""
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        c = SimClient('law_nav_test_restarts', context=context)
+        for _ in range(3):
+            with sim_process('world:=demo') as sim:
+                c.observation = None   # this sim's latched observation, not the last one's
+                [result] = c.set_parameters(start=[3, 2, 0])
+                c.wait_ready()
+                assert result.successful and c.reset().success, sim.output()
+                assert c.observation['pose'] == {'x': 3, 'y': 2, 'heading': 0}
+                sim.proc.kill()
+                sim.proc.wait()
+    finally:
+        rclpy.try_shutdown(context=context)
