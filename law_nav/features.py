@@ -14,6 +14,10 @@ INDEX = {name: i for i, name in enumerate(SEEN_ORDER)}
 VIEW_FEATURES = len(SEEN_ORDER) + 1                          # one direction's 18 numbers
 NUM_FEATURES = len(ITEM_ORDER) + len(DIRECTIONS) * VIEW_FEATURES
 BLOCKED = len(ITEM_ORDER) + len(SEEN_ORDER)   # the forward-blocked flag among the features
+# each feature's name in SEEN_ORDER (len(SEEN_ORDER) for a blocked flag): the item at the node, then
+# every direction's counts; a name's columns are what feature dropout zeroes together
+NAME_COLUMNS = torch.tensor([INDEX[n] for n in ITEM_ORDER]
+                            + [i for _ in DIRECTIONS for i in range(len(SEEN_ORDER) + 1)])
 
 
 def direction_counts(view):

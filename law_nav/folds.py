@@ -5,7 +5,9 @@ and the training set's augmentation.
 
 Protocols, by map:
   vdev     hold out one map; the two training maps are split 90/10 into train/validation BY
-           PARAGRAPH (seeded), so repeated sentences of one paragraph never straddle the split.
+           PARAGRAPH (seeded), so repeated sentences of one paragraph never straddle the split;
+           or, map-like, BY REGION (``split_by_region``): validation routes lie in a part of each
+           training map that no training route enters.
   vtest    hold out one map; train on all of both other maps; pick the stopping epoch on the test map.
   default  train on all three maps with a 90/10 paragraph split (the planner's default models).
 ``with_mirror_images`` adds the mirror image of every training sentence (``corpus.mirror``);
@@ -22,6 +24,8 @@ PROTOCOLS = ('vdev', 'vtest', 'default')
 STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
 SEGMENTATIONS = ('gold', 'planner')   # a paragraph's sentences: the corpus's, or the planner's splitter
 HEADINGS = tuple(corpus.START_HEADINGS) + ('all',)
+VALIDATION_SPLITS = ('paragraphs', 'region')   # how training maps give validation (fold_data)
+REGION_FRACTION = 0.25   # of a map's route cells held out by split_by_region
 REORIENTS = ('off', 'unknown', 'all')  # which beam searches start facing all four ways (reorient_flags)
 FOLD_FILE = 'fold.json'   # what a fold was trained from, beside its log: kept when the models are not
 
@@ -40,18 +44,57 @@ def split_by_paragraph(examples, seed, fraction=0.1):
             [e for e in examples if paragraph_of(e) in held])
 
 
-def fold_data(protocol, held_out, seed, policy='right', lang='en'):
+def cells_of(example):
+    """The (x, y) cells an example's route visits."""
+    return {(p.x, p.y) for p in example.path}
+
+
+def held_regions(examples, seed, fraction=REGION_FRACTION):
+    """{map: the cells held out of it}: round(``fraction`` * n) of its n route cells.
+
+    The cells nearest (Manhattan distance, ties by cell) to one cell of the map drawn with ``seed``.
+    """
+    rng = random.Random(seed)
+    regions = {}
+    for name in sorted({e.map for e in examples}):
+        cells = sorted(set().union(*(cells_of(e) for e in examples if e.map == name)))
+        cx, cy = rng.choice(cells)
+        nearest = sorted(cells, key=lambda c: (abs(c[0] - cx) + abs(c[1] - cy), c))
+        regions[name] = set(nearest[:round(fraction * len(cells))])
+    return regions
+
+
+def split_by_region(examples, seed, fraction=REGION_FRACTION):
+    """Split into (train, validation) by a region of each map (``held_regions``), map-like.
+
+    Validation: the sentences whose route lies wholly in the region; train: those that never enter
+    it; a sentence crossing its edge is in neither. So no training route visits a validation cell,
+    as on an unseen map (the paragraph split's validation routes run where training routes run).
+    """
+    regions = held_regions(examples, seed, fraction)
+    return ([e for e in examples if not cells_of(e) & regions[e.map]],
+            [e for e in examples if cells_of(e) <= regions[e.map]])
+
+
+def fold_data(protocol, held_out, seed, policy='right', lang='en', validation_split='paragraphs'):
     """Return (train, validation) single-sentence examples with legal gold actions.
 
     The split depends on the ids only, so an English and a Mandarin fold hold the same sentences.
+    ``validation_split`` (vdev, default): ``split_by_paragraph`` or ``split_by_region``.
     """
-    usable = [e for e in corpus.load_single(policy, lang) if e.actions is not None]
-    if protocol == 'default':
-        return split_by_paragraph(usable, seed)
-    train = [e for e in usable if e.map != held_out]
+    if validation_split not in VALIDATION_SPLITS:
+        raise ValueError(f'unknown validation split {validation_split!r}; use one of {VALIDATION_SPLITS}')
     if protocol == 'vtest':
-        return train, [e for e in usable if e.map == held_out]
-    return split_by_paragraph(train, seed)
+        usable = [e for e in corpus.load_single(policy, lang) if e.actions is not None]
+        return [e for e in usable if e.map != held_out], [e for e in usable if e.map == held_out]
+    split = split_by_region if validation_split == 'region' else split_by_paragraph
+    return split(training_maps_examples(protocol, held_out, policy, lang), seed)
+
+
+def training_maps_examples(protocol, held_out, policy='right', lang='en'):
+    """The single sentences with legal gold actions of a fold's training maps (all maps for default)."""
+    return [e for e in corpus.load_single(policy, lang) if e.actions is not None
+            and (protocol == 'default' or e.map != held_out)]
 
 
 def with_start_headings(examples, names=tuple(corpus.START_HEADINGS)):
@@ -114,12 +157,13 @@ def reorient_flags(examples, reorient='off'):
     return [reorient == 'all' or (reorient == 'unknown' and corpus.unknown_start(e)) for e, _ in examples]
 
 
-def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False):
+def fold_sets(protocol, held_out, seed, lang='en', limit=None, mirror=False, validation_split='paragraphs'):
     """The follower's fold (``fold_data``): (train, validation minus copies of train sentences).
 
     ``limit`` keeps the first N of each part; ``mirror`` adds the training sentences' mirror images.
     """
-    train_set, valid_set = (part[:limit] for part in fold_data(protocol, held_out, seed, lang=lang))
+    train_set, valid_set = (part[:limit] for part in fold_data(protocol, held_out, seed, lang=lang,
+                                                               validation_split=validation_split))
     valid_set = without_copies_of(valid_set, train_set)
     return (with_mirror_images(train_set) if mirror else train_set), valid_set
 
@@ -168,17 +212,27 @@ def validation(meta, task='single'):
     """The validation instructions of the fold a follower was trained on (its ``meta``).
 
     Single: the fold's validation sentences minus copies of training sentences. Multi: the paragraphs
-    of the validation split, from their own first pose (strict), in the corpus's sentences. Each is
-    (corpus example, sentences).
+    of the validation split, from their own first pose (strict), in the corpus's sentences; with the
+    region split, those whose sentences are all validation ones and whose own path lies in the
+    region too. Each is (corpus example, sentences).
     """
     if meta.get('protocol') not in ('vdev', 'default'):
         raise ModelError(f'validation instructions need a follower trained with a validation split '
                          f'(protocol vdev or default), not {meta.get("protocol")!r}')
-    fold = meta['protocol'], meta.get('held_out'), meta.get('options', {}).get('seed', 0)
-    lang = meta.get('lang', 'en')
+    options = meta.get('options', {})
+    fold = meta['protocol'], meta.get('held_out'), options.get('seed', 0)
+    lang, split = meta.get('lang', 'en'), options.get('validation_split', 'paragraphs')
     if task == 'single':
-        return [(e, [e.tokens]) for e in fold_sets(*fold, lang)[1]]
-    held = {paragraph_of(e) for e in fold_data(*fold, lang=lang)[1]}
+        return [(e, [e.tokens]) for e in fold_sets(*fold, lang, validation_split=split)[1]]
+    valid = fold_data(*fold, lang=lang, validation_split=split)[1]
     sentences = corpus.by_id('single', lang)
-    return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in corpus.load_paragraphs(lang=lang)
-            if p.id in held and p.sentence_ids]
+    paragraphs = [p for p in corpus.load_paragraphs(lang=lang) if p.sentence_ids]
+    if split == 'region':
+        ids = {e.id for e in valid}
+        regions = held_regions(training_maps_examples(*fold[:2], lang=lang), fold[2])
+        kept = [p for p in paragraphs if all(i in ids for i in p.sentence_ids)
+                and cells_of(p) <= regions.get(p.map, set())]
+    else:
+        held = {paragraph_of(e) for e in valid}
+        kept = [p for p in paragraphs if p.id in held]
+    return [(p, [sentences[i].tokens for i in p.sentence_ids]) for p in kept]

@@ -22,20 +22,23 @@ from law_nav import corpus, greedy
 from law_nav import progress as progress_bar
 from law_nav.batch import Data, Table, joined, member_seed
 from law_nav.corpus import MAPS
-from law_nav.folds import PROTOCOLS
+from law_nav.features import NAME_COLUMNS, SEEN_ORDER
+from law_nav.folds import PROTOCOLS, VALIDATION_SPLITS
 from law_nav.model import LAW, Config, Noise
 from law_nav.options import HelpFormatter, numbers
 from law_nav.policy import Vocabulary
 
 
-def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', noise=None):
+def loss_per_member(model, table, tokens, lengths, rows, targets, per='step', noise=None, kept=None):
     """Mean NLL of the gold actions, -log P(a*_t | y_t, x_1:N) (eq. 11), one value per member (M,).
 
     ``per='step'`` averages over all real steps of the batch; ``per='sentence'`` first averages
     within each sentence, so every sentence weighs the same whatever its length. ``noise``: the
-    members' dropout masks (``Data.noise``), else the model's own dropout.
+    members' dropout masks (``Data.noise``), else the model's own dropout. ``kept`` (M, B, 78):
+    which features each sentence sees at every step (``feature_mask``), else all.
     """
-    logits = model(tokens, lengths, table.features[rows], noise, (targets >= 0).sum(-1))
+    features = table.features[rows] if kept is None else table.features[rows] * kept[:, :, None]
+    logits = model(tokens, lengths, features, noise, (targets >= 0).sum(-1))
     nll = F.cross_entropy(logits.flatten(0, 2), targets.flatten().clamp(min=0), reduction='none')
     real = (targets >= 0).float()
     nll = nll.view_as(real) * real
@@ -50,6 +53,17 @@ def accuracy_per_member(model, table, data, members):
     rows = greedy.greedy_rows(model, table, data)
     model.train()
     return (rows == data.goal).float().mean(1)
+
+
+def feature_mask(generators, batch, rate):
+    """(M, B, 78): 0 where a sentence loses a whole view feature, member m's from ``generators[m]``.
+
+    Each name of ``features.SEEN_ORDER`` (a wall painting, floor or item) is dropped with
+    probability ``rate`` for the whole sentence: its counts in all four directions and, for an item,
+    the one-hot of the item at the node; the blocked flags are always seen.
+    """
+    names = torch.stack([torch.rand(batch, len(SEEN_ORDER), generator=g) >= rate for g in generators])
+    return torch.cat([names, names.new_ones(len(generators), batch, 1)], -1)[..., NAME_COLUMNS].float()
 
 
 def initial_member(config, seed):
@@ -108,12 +122,16 @@ class Run:
         self.epoch += 1
         self.batches, self.losses, self.t0 = self.data.bucketed(self.gens, batch), [], time.time()
 
-    def batch(self, config, batch, unk_rate):
-        """The fold's next (M_k, B) batch and dropout masks, drawn as a lone training draws them."""
+    def batch(self, config, batch, unk_rate, feature_dropout=0.0):
+        """The fold's next (M_k, B) batch, dropout masks and kept features (``feature_mask``, or None).
+
+        All drawn as a lone training of the fold draws them.
+        """
         tokens, lengths, rows, targets = self.data.batch(self.batches[len(self.losses)], unk_rate, self.gens)
         noise = self.data.noise(config, self.gens, batch, tokens.shape[2], rows.shape[-1]) \
             if config.dropout else None
-        return tokens, lengths, rows, targets, noise
+        kept = feature_mask(self.gens, rows.shape[1], feature_dropout) if feature_dropout else None
+        return tokens, lengths, rows, targets, noise, kept
 
     def done(self, epochs):
         """Whether the fold has trained all its ``epochs``."""
@@ -187,15 +205,16 @@ class Group:
         return LAW.stack(self.model.config, [self.model.member_state(m)
                                              for m in range(first, first + run.fold.members)])
 
-    def step(self, batch, unk_rate=0.1, loss_per='step'):
+    def step(self, batch, unk_rate=0.1, loss_per='step', feature_dropout=0.0):
         """One Adam step of every live member on its own fold's next batch (eq. 11)."""
-        parts = list(zip(*(r.batch(self.config, batch, unk_rate) for r in self.live)))
+        parts = list(zip(*(r.batch(self.config, batch, unk_rate, feature_dropout) for r in self.live)))
         tokens, lengths, rows = joined(parts[0]), torch.cat(parts[1]), joined(parts[2])
         targets = joined(parts[3], -1)
         noise = Noise(joined([n.words for n in parts[4]]), joined([n.steps for n in parts[4]])) \
             if self.config.dropout else None
         forward = self.model.stepped if self.stepwise else self.model
-        losses = loss_per_member(forward, self.table, tokens, lengths, rows, targets, loss_per, noise)
+        kept = joined(parts[5], 1) if feature_dropout else None
+        losses = loss_per_member(forward, self.table, tokens, lengths, rows, targets, loss_per, noise, kept)
         self.opt.zero_grad()
         losses.sum().backward()
         self.opt.step()
@@ -218,7 +237,7 @@ class Group:
 
 
 def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, unk_rate=0.1,
-                progress=True, loss_per='step'):
+                progress=True, loss_per='step', feature_dropout=0.0):
     """Train the members of several folds as one batched model; one (model, vocabulary, meta) per fold.
 
     Every member trains on its own fold's data with its own seed (``member_seed``), shuffles, word
@@ -228,6 +247,7 @@ def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, un
     embeddings are one table as wide as the largest vocabulary, member m's own ids in its first
     rows. A fold whose epochs are done leaves the batch. A fold with a ``start`` (``--init-from``)
     has epoch 0 (the start itself) as a candidate too, and its meta keeps ``start_valid_accuracy``.
+    ``feature_dropout``: the rate at which a sentence loses each whole view feature (``feature_mask``).
     """
     group = Group(folds, config, lr, weight_decay)
     started = {}
@@ -243,7 +263,7 @@ def train_folds(folds, config, epochs=20, batch=2, lr=1e-3, weight_decay=0.0, un
     total = epochs * max(len(r.batches) for r in group.runs)
     shown = progress_bar.bar(desc='training', total=total, unit='batch') if progress else None
     while group.live:
-        group.step(batch, unk_rate, loss_per)
+        group.step(batch, unk_rate, loss_per, feature_dropout)
         if shown is not None:
             shown.update()
         for r in group.live:
@@ -295,6 +315,10 @@ def options(prog='law-nav train'):
                         help='average the NLL over all steps of a batch, or per sentence first')
     parser.add_argument('--unk-rate', type=float, default=0.1, help='word dropout rate')
     parser.add_argument('--dropout', type=float, default=0.5, help='dropout rate')
+    parser.add_argument('--feature-dropout', type=float, default=0.0,
+                        help='rate at which a training sentence loses each whole view feature (a wall '
+                             'painting, floor or item: its counts in every direction, for its whole '
+                             'route), so that no one landmark is relied on (default: 0, none)')
     parser.add_argument('--hidden', type=int, default=100, help='LSTM hidden size')
     parser.add_argument('--emb', type=int, default=100, help='word embedding size')
     parser.add_argument('--aligner', default='multi', choices=('multi', 'high', 'none'),
@@ -311,6 +335,11 @@ def options(prog='law-nav train'):
                              'of <word>, so that a misspelling gets a vector from its characters')
     parser.add_argument('--buckets', type=int, default=8192,
                         help='hash buckets of the character n-grams (--words chargram only)')
+    parser.add_argument('--validation-split', choices=VALIDATION_SPLITS, default='paragraphs',
+                        help='which sentences of the training maps validate (vdev, default): 10%% of '
+                             'the paragraphs (seeded), or, map-like, those lying wholly in a region '
+                             'of each map (a quarter of its cells round a seeded one) that no '
+                             'training sentence enters (folds.split_by_region)')
     parser.add_argument('--start-headings', choices=('convention', 'all'), default='convention',
                         help='unknown-heading sentences (train and validation) from the corpus '
                              'convention h - 90 only, or from all four start headings')

@@ -31,7 +31,8 @@ def members_of(folder, first, last):
 
 def fold_examples(args, held_out, seed):
     """(train set, validation set, what fold.json says of them) of one fold of ``law-nav train``."""
-    train_set, valid_set = fold_data(args.protocol, held_out, seed, lang=args.lang)
+    train_set, valid_set = fold_data(args.protocol, held_out, seed, lang=args.lang,
+                                     validation_split=args.validation_split)
     if args.limit:
         train_set, valid_set = train_set[:args.limit], valid_set[:args.limit]
     valid_set = without_copies_of(valid_set, train_set)
@@ -47,6 +48,7 @@ def fold_examples(args, held_out, seed):
         args.protocol, held_out, seed)) if args.synthetic else []
     train_set += synthetic
     return train_set, valid_set, {'protocol': args.protocol, 'held_out': held_out, 'lang': args.lang,
+                                  'validation_split': args.validation_split,
                                   'train': len(train_set), 'synthetic': len(synthetic),
                                   'validation': len(valid_set), **pairs}
 
@@ -91,7 +93,8 @@ def run(args):
         for (_, fold, _), log in zip(jobs, logs):
             fold.log = log
         trained = train_folds([fold for _, fold, _ in jobs], config, args.epochs, args.batch, args.lr,
-                              args.weight_decay, args.unk_rate, not args.quiet, args.loss_per)
+                              args.weight_decay, args.unk_rate, not args.quiet, args.loss_per,
+                              args.feature_dropout)
     finally:
         for log in logs:
             log.close()

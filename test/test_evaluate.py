@@ -46,6 +46,32 @@ def test_split_by_paragraph_does_not_leak():
 
 
 @needs_corpus
+def test_the_region_split_validates_on_cells_no_training_route_visits():
+    tr, va = folds.fold_data('vdev', 'l', seed=0, validation_split='region')
+    everything = folds.training_maps_examples('vdev', 'l')
+    regions = folds.held_regions(everything, 0)
+    assert set(regions) == {'grid', 'jelly'} == {e.map for e in tr} == {e.map for e in va}
+    for name, region in regions.items():
+        cells = set().union(*(folds.cells_of(e) for e in everything if e.map == name))
+        assert region <= cells and len(region) == round(folds.REGION_FRACTION * len(cells))
+        seen = set().union(*(folds.cells_of(e) for e in tr if e.map == name))
+        assert not seen & region and all(folds.cells_of(e) <= region for e in va if e.map == name)
+    crossing = [e for e in everything if e not in tr and e not in va]
+    assert crossing and all(folds.cells_of(e) & regions[e.map] and not folds.cells_of(e) <= regions[e.map]
+                            for e in crossing)
+    assert folds.fold_data('vdev', 'l', 0, validation_split='region') == (tr, va)
+    assert folds.held_regions(everything, 1) != regions
+    meta = {'protocol': 'vdev', 'held_out': 'l', 'options': {'seed': 0, 'validation_split': 'region'}}
+    ids = {e.id for e in va}
+    paragraphs = folds.validation(meta, 'multi')
+    assert paragraphs and all(set(p.sentence_ids) <= ids and folds.cells_of(p) <= regions[p.map]
+                              for p, _ in paragraphs)
+    assert [e.id for e, _ in folds.validation(meta)] == [e.id for e in folds.without_copies_of(va, tr)]
+    old = folds.validation({**meta, 'options': {'seed': 0}})     # no split recorded: by paragraph
+    assert [e.id for e, _ in old] == [e.id for e in folds.fold_sets('vdev', 'l', 0)[1]]
+
+
+@needs_corpus
 def test_multi_examples_are_all_paragraphs():
     first = {e.id: e.start for e in corpus.load_single()}
     by_path, by_sentence = ([p for name in ('grid', 'jelly', 'l') for p, _ in folds.examples_of(
@@ -224,3 +250,22 @@ def test_the_landmark_split_of_mandarin_examples_is_the_english_one():
         split = [metrics.result(task, i, 'l', e.goal, e.goal, e, s[0], lang)['landmark']
                  for lang, found in (('en', en), ('zh', zh)) for i, (e, s) in found.items()]
         assert split[:len(en)] == split[len(en):] and 0 < sum(split[:len(en)]) < len(en)
+
+
+@needs_corpus
+def test_a_region_split_training_is_validated_and_evaluated_on_its_region(tmp_path, capsys):
+    out = tmp_path / 'l'
+    assert cli.main(['train', '--protocol', 'vdev', '--held-out', 'l', '--out', str(out), '--members', '1',
+                     '--epochs', '1', '--limit', '30', '--hidden', '8', '--emb', '8',
+                     '--validation-split', 'region', '--quiet']) == 0
+    *_, meta = checkpoint.load_member(out / 'member-00.pt')
+    assert meta['options']['validation_split'] == 'region' == meta['validation_split']
+    tr, va = (part[:30] for part in folds.fold_data('vdev', 'l', 0, validation_split='region'))
+    assert meta['validation'] == len(folds.without_copies_of(va, tr))
+    capsys.readouterr()
+    predictions = tmp_path / 'valid.jsonl'
+    assert cli.main(['evaluate', '--models', str(out), '--map', 'l', '--split', 'validation', '--predictions',
+                     str(predictions), '--json']) == 0
+    region = folds.validation(meta)
+    assert json.loads(capsys.readouterr().out)['n'] == len(region) > 100
+    assert [json.loads(line)['id'] for line in open(predictions)] == [e.id for e, _ in region]

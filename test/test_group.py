@@ -64,3 +64,16 @@ def test_held_out_all_writes_each_fold_as_a_lone_training_does(tmp_path, capsys)
             assert ((v - state2[k]).abs() <= step + 1e-3).all(), (m, k)
     logs = [[json.loads(line) for line in open(f / 'train.jsonl')] for f in (grouped, alone)]
     assert [r['valid_accuracy_members'] for r in logs[0]] == [r['valid_accuracy_members'] for r in logs[1]]
+
+
+@needs_corpus
+def test_feature_dropout_draws_each_members_own_masks_in_a_group_as_alone():
+    group = [fold('l', 3, 24, 2), fold('grid', 4, 20, 1)]
+    together = train_folds(group, CONFIG, epochs=1, progress=False, feature_dropout=0.3)
+    for f, (model, _, _) in zip(group, together):
+        alone = train_folds([f], CONFIG, epochs=1, progress=False, feature_dropout=0.3)[0][0]
+        for k, v in alone.state_dict().items():
+            assert torch.allclose(model.state_dict()[k], v, atol=1e-6), (f.name, k)
+    plain = train_folds(group[:1], CONFIG, epochs=1, progress=False)[0][0]
+    assert not torch.allclose(plain.state_dict()['E.weight'], together[0][0].state_dict()['E.weight'],
+                              atol=1e-4)   # the masks reach the model

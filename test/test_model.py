@@ -1,8 +1,10 @@
 """Model shapes and masking, the ensemble rule, and the batched ensemble against per-member runs."""
 import torch
 
+from law_nav.features import BLOCKED, INDEX, ITEM_ORDER, NAME_COLUMNS, NUM_FEATURES, SEEN_ORDER
 from law_nav.model import LAW, Config, Noise
 from law_nav.policy import Policy, Vocabulary
+from law_nav.train import feature_mask
 from law_nav_sim.observation import observe
 from law_nav_sim.world import Pose, load_world
 
@@ -253,3 +255,20 @@ def test_a_training_step_leaves_nothing_behind():
         if n == 1:
             after_two = alive()
     assert alive() == after_two
+
+
+def test_a_feature_mask_drops_whole_names_and_keeps_the_blocked_flags():
+    generators = [torch.Generator().manual_seed(m) for m in range(3)]
+    kept = feature_mask(generators, 50, 0.3)
+    assert kept.shape == (3, 50, NUM_FEATURES)
+    for name, index in INDEX.items():       # a name's columns: all kept or all dropped, per sentence
+        columns = (NAME_COLUMNS == index).nonzero().flatten()
+        assert len(columns) == 4 + (name in ITEM_ORDER)
+        assert (kept[..., columns] == kept[..., columns[:1]]).all(), name
+    assert (kept[..., NAME_COLUMNS == len(SEEN_ORDER)] == 1).all()
+    assert (kept[..., BLOCKED] == 1).all()
+    dropped = 1 - kept[..., NAME_COLUMNS < len(SEEN_ORDER)].mean().item()
+    assert 0.2 < dropped < 0.4
+    assert not torch.equal(kept[0], kept[1])                  # each member its own draw
+    assert (feature_mask(generators, 5, 0.0) == 1).all()
+    assert (feature_mask(generators, 5, 1.0) == (NAME_COLUMNS == len(SEEN_ORDER)).float()).all()
