@@ -9,7 +9,8 @@ test map is decoded by the models that never saw it, and scores are size-weighte
           the paragraph's own path (--start paragraph, the strict protocol) or from its first
           sentence's start pose (--start sentence, the authors' convention); success = final x, y
           equal the final x, y of the paragraph's own gold path. --segmentation planner splits the
-          paragraph's own text with the planner's splitter instead of the corpus's sentences.
+          paragraph's own text with the planner's splitter instead of the corpus's sentences;
+          --segmentation joined decodes the corpus's sentences as one sequence.
 --start-heading: every paragraph and 701 sentences start with an unknown heading; they start at
 h - 90 for the first known heading h (the corpus convention) or at h, h + 90, h + 180 ('all': each).
 --reorient (beam): search those (unknown) or all instructions from their pose turned to face each of
@@ -118,13 +119,14 @@ def reranked(policy, reranker, task, examples, goals, beam, done, flags=None):
 def check_split(split, start='paragraph', heading='convention', segmentation='gold', speakers=None):
     """ValueError unless ``split`` is one of ``SPLITS`` and its options fit.
 
-    'validation' scores the strict start and gold sentences, from any start heading, without speakers.
+    'validation' scores the strict start and the corpus's sentences (gold or joined), from any start
+    heading, without speakers.
     """
     if split not in SPLITS:
         raise ValueError(f'unknown split {split!r}; use one of {SPLITS}')
-    if split == 'validation' and (start, segmentation, speakers) != ('paragraph', 'gold', None):
-        raise ValueError('--split validation scores --start paragraph and --segmentation gold only, '
-                         'without --speaker')
+    if split == 'validation' and (start != 'paragraph' or segmentation == 'planner' or speakers is not None):
+        raise ValueError('--split validation scores --start paragraph and --segmentation gold or joined '
+                         'only, without --speaker')
 
 
 def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, members=None,
@@ -175,6 +177,7 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
             examples = [(replace(e, start=corpus.with_start_heading(e, heading).start) if task == 'multi'
                          else corpus.with_start_heading(e, heading), words)
                         for e, words in folds.validation(policy.meta, task)[:limit]]
+            examples = folds.joined(examples) if task == 'multi' and segmentation == 'joined' else examples
         else:
             examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)

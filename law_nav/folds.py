@@ -22,7 +22,7 @@ from law_nav.model_files import ModelError, model_folder
 
 PROTOCOLS = ('vdev', 'vtest', 'default')
 STARTS = ('paragraph', 'sentence')    # where a paragraph starts (examples_of); the first is strict
-SEGMENTATIONS = ('gold', 'planner')   # a paragraph's sentences: the corpus's, or the planner's splitter
+SEGMENTATIONS = ('gold', 'planner', 'joined')   # the corpus's sentences, the planner's splitter's, or one
 HEADINGS = tuple(corpus.START_HEADINGS) + ('all',)
 VALIDATION_SPLITS = ('paragraphs', 'region')   # how training maps give validation (fold_data)
 REGION_FRACTION = 0.25   # of a map's route cells held out by split_by_region
@@ -178,7 +178,9 @@ def examples_of(task, name, start='paragraph', heading='convention', segmentatio
     data (NeuralWalker's ``cleanpath`` concatenates the sentences' paths). The two differ in 122.
     ``segmentation='gold'`` follows the corpus's sentences (the 4 paragraphs without any run on their
     own text, split by the planner's splitter); ``'planner'`` splits every paragraph's own text with
-    the planner's splitter, as a user sends it. The goal is always the end of the paragraph's path.
+    the planner's splitter, as a user sends it; ``'joined'``: the corpus's sentences as one sequence
+    (``joined``), so the decoder's state runs across their ends. The goal is always the end of the
+    paragraph's path.
     ``lang`` picks the corpus translation (same ids, maps and paths).
     """
     sentences = {e.id: e for e in corpus.load_single(lang=lang)}
@@ -193,13 +195,18 @@ def examples_of(task, name, start='paragraph', heading='convention', segmentatio
             continue
         first = sentences[p.sentence_ids[0]] if p.sentence_ids and start == 'sentence' else p
         begin = corpus.with_start_heading(first, heading).start
-        if segmentation == 'gold' and p.sentence_ids:
+        if segmentation != 'planner' and p.sentence_ids:
             words = [sentences[i].tokens for i in p.sentence_ids]
         else:
             split = corpus.language(lang)
             words = [split.tokenize(s) for s in split.split_sentences(p.text)] or [p.tokens]
         out.append((replace(p, start=begin), words))
-    return out
+    return joined(out) if segmentation == 'joined' else out
+
+
+def joined(examples):
+    """The (example, sentences) pairs with each example's sentences as one token sequence."""
+    return [(e, [[w for s in sentences for w in s]]) for e, sentences in examples]
 
 
 def fold_folder(models, name, files='member-*.pt'):

@@ -1,6 +1,7 @@
 """Metrics on hand-made cases, the paragraph split, and a tiny run through train and evaluate."""
 import json
 
+import pytest
 from conftest import needs_corpus
 
 from law_nav import checkpoint, cli, corpus, folds, metrics
@@ -90,6 +91,10 @@ def test_multi_examples_are_all_paragraphs():
     assert all(s == [corpus.tokenize(t) for t in corpus.split_sentences(p.text)] for p, s in empty)
     planner = folds.examples_of('multi', 'grid', segmentation='planner')
     assert all(s == [corpus.tokenize(t) for t in corpus.split_sentences(p.text)] for p, s in planner)
+    gold, one = (folds.examples_of('multi', 'grid', segmentation=s) for s in ('gold', 'joined'))
+    assert [p for p, _ in one] == [p for p, _ in gold]
+    assert all(j == [[w for sentence in s for w in sentence]] for (_, s), (_, j) in zip(gold, one))
+    assert sum(len(s) > 1 for _, s in gold) > 100
 
 
 @needs_corpus
@@ -269,3 +274,9 @@ def test_a_region_split_training_is_validated_and_evaluated_on_its_region(tmp_pa
     region = folds.validation(meta)
     assert json.loads(capsys.readouterr().out)['n'] == len(region) > 100
     assert [json.loads(line)['id'] for line in open(predictions)] == [e.id for e, _ in region]
+    paragraphs = ['evaluate', '--models', str(out), '--map', 'l', '--split', 'validation', '--task', 'multi']
+    assert cli.main([*paragraphs, '--segmentation', 'joined', '--json']) == 0
+    assert json.loads(capsys.readouterr().out)['n'] == len(folds.validation(meta, 'multi')) > 10
+    with pytest.raises(SystemExit):
+        cli.main([*paragraphs, '--segmentation', 'planner', '--json'])
+    assert '--segmentation gold or joined' in capsys.readouterr().err

@@ -38,8 +38,9 @@ def main(argv=None, prog='law-nav evaluate'):
                              'every instruction (all) from the start pose turned each of the four ways, '
                              'the turns free; the result is then the same from every start heading')
     parser.add_argument('--segmentation', choices=SEGMENTATIONS, default='gold',
-                        help="multi: the corpus's sentences (default) or the planner's splitter on the "
-                             "paragraph's own text")
+                        help="multi: the corpus's sentences (default), the planner's splitter on the "
+                             "paragraph's own text, or the corpus's sentences joined into one sequence "
+                             "(the decoder's state runs on across their ends)")
     parser.add_argument('--split', choices=SPLITS, default='test',
                         help="score each fold's test map (default) or its validation split: single, "
                              "its validation sentences; multi, its validation paragraphs (on its "
