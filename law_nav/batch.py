@@ -15,9 +15,11 @@ from law_nav_sim.world import ACTIONS, MIRROR
 
 
 class Table(PoseTable):
-    """Every (map, x, y, heading) of the training maps as a row, keyed by map name."""
+    """Every (map, x, y, heading) of some maps as a row, keyed by map name: the corpus's by default."""
 
-    def __init__(self, maps=MAPS + tuple(m + MIRROR for m in MAPS)):
+    MAPS = MAPS + tuple(m + MIRROR for m in MAPS)
+
+    def __init__(self, maps=MAPS):
         """Featurize all poses of ``maps`` once (400 rows for the corpus, 800 with its mirrors)."""
         super().__init__({name: corpus.world(name) for name in maps})
 

@@ -19,6 +19,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
+from law_nav_sim import generated
 from law_nav_sim.world import (
     CORPUS_WORLDS,
     MIRROR,
@@ -262,10 +263,13 @@ def by_id(task, lang='en'):
 
 @lru_cache(maxsize=None)
 def world(name):
-    """Return the corpus world ``name``, or its mirror image for ``name + MIRROR`` (cached)."""
+    """The corpus world ``name``, a generated one (``gen-<n>``), or either's mirror image (``+ MIRROR``).
+
+    Cached.
+    """
     if name.endswith(MIRROR):
         return world(name[:-len(MIRROR)]).mirrored()
-    return load_world(name)
+    return generated.generate(name) if generated.is_generated(name) else load_world(name)
 
 
 def replay(example):

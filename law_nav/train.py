@@ -188,7 +188,8 @@ class Group:
 
     def __init__(self, folds, config, lr=1e-3, weight_decay=0.0, fused=True, stepwise=False):
         """Build every fold's run and the batched model of all their members."""
-        self.table = Table()
+        self.table = Table(tuple(Table.MAPS) + tuple(sorted({e.map for f in folds for e in f.train + f.valid}
+                                                          - set(Table.MAPS))))
         self.runs = self.live = [Run(f, config, self.table) for f in folds]
         width = max(len(r.vocab) for r in self.runs)
         self.config = Config(**{**config, 'vocab_size': width})

@@ -159,3 +159,25 @@ def test_train_with_synthetic_adds_them_to_training_only_and_records_the_file(sy
     assert synth['train'] == plain['train'] + 60
     assert synth['validation'] == plain['validation']
     assert load_policy(tmp_path / 'synth').meta['synthetic'] == 60
+
+
+@needs_corpus
+def test_routes_on_generated_worlds_are_described_read_back_and_trained_on(spoken, tmp_path):
+    train_set, _ = folds.fold_data('vdev', 'l', 0)
+    shapes = {tuple(augment.shape(e.actions)) for e in train_set}
+    sampled = augment.sample_routes(train_set, 200, random.Random(0), worlds=['gen-0', 'gen-1'])
+    assert {m for m, _, _ in sampled} == {'gen-0', 'gen-1', 'gen-0' + MIRROR, 'gen-1' + MIRROR}
+    for name, start, actions in sampled:
+        assert tuple(augment.shape(actions)) in shapes
+        augment.path_of(name, start, actions)            # never into a wall of its world
+    out = tmp_path / 'generated.jsonl'
+    assert cli.main(['augment', '--speaker', str(spoken), '--protocol', 'vdev', '--held-out', 'l',
+                     '--count', '30', '--generated', '4', '--out', str(out)]) == 0
+    records = [json.loads(line) for line in out.read_text().splitlines()]
+    assert len(records) == 30 and {r['map'].removesuffix(MIRROR) for r in records} <= \
+        {'gen-0', 'gen-1', 'gen-2', 'gen-3'}
+    examples = augment.read_synthetic(out, augment.training_maps('vdev', 'l'))
+    assert all(corpus.replay(e) == '' and e.tokens for e in examples)
+    args = [*FOLD, '--hidden', '8', '--emb', '8', '--limit', '20', '--epochs', '1']
+    assert cli.main(['train', *args, '--synthetic', str(out), '--out', str(tmp_path / 'follower')]) == 0
+    assert json.loads((tmp_path / 'follower' / folds.FOLD_FILE).read_text())['synthetic'] == 30

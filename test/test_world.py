@@ -1,8 +1,23 @@
+from collections import Counter
+
 import pytest
 from conftest import needs_corpus
 
+from law_nav_sim import generated
 from law_nav_sim.observation import observe
-from law_nav_sim.world import ACTIONS, DEMO_WORLD, HEADINGS, MIRROR, Pose, WorldError, load_world, mirror_pose
+from law_nav_sim.world import (
+    ACTIONS,
+    DEMO_WORLD,
+    FLOORS,
+    HEADINGS,
+    ITEMS,
+    MIRROR,
+    WALLS,
+    Pose,
+    WorldError,
+    load_world,
+    mirror_pose,
+)
 
 
 @needs_corpus
@@ -78,3 +93,28 @@ def test_mirrored_world_swaps_left_and_right():
                 after, ok = world.step(pose, action)
                 assert mirror.step(mirror_pose(pose), twin) == (mirror_pose(after), ok)
     assert mirror_pose(Pose(2, 3, -1)) == Pose(-2, 3, -1)
+
+
+def test_generated_worlds_are_sail_like_connected_and_a_function_of_their_name():
+    corpus_names = set(FLOORS), set(WALLS), set(ITEMS)
+    for n in range(30):
+        world = generated.generate(f'gen-{n}')
+        assert world.name == f'gen-{n}' and world.items == generated.generate(f'gen-{n}').items
+        assert generated.HALLS[0] <= len(world.halls) <= generated.HALLS[1] + generated.CORRIDOR[1]
+        for pair, hall in world.halls.items():
+            (ax, ay), (bx, by) = sorted(pair)
+            assert abs(ax - bx) + abs(ay - by) == 1 and {(ax, ay), (bx, by)} <= set(world.items)
+            assert hall.floor in corpus_names[0] and hall.wall in corpus_names[1]
+        first = min(world.items)
+        assert all(world.hops(first, cell) < float('inf') for cell in world.items)       # connected
+        assert all(any(world.hall(cell, h) for h in HEADINGS) for cell in world.items)   # no lone cell
+        placed = Counter(i for i in world.items.values() if i)
+        assert set(placed) <= corpus_names[2] and 9 <= sum(placed.values()) <= 11
+        assert placed['barstool'] <= 1 and max(placed.values()) <= 2
+        xs, ys = {x for x, _ in world.items}, {y for _, y in world.items}
+        assert max(xs) - min(xs) < generated.BOX[1] and max(ys) - min(ys) < generated.BOX[1]
+    assert generated.generate('gen-1').halls != generated.generate('gen-2').halls
+    assert generated.is_generated('gen-12') and not generated.is_generated('gen-') \
+        and not generated.is_generated('grid') and not generated.is_generated('gen-1-mirror')
+    with pytest.raises(WorldError, match='not a generated world name'):
+        generated.generate('gen-x')

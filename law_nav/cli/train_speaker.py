@@ -1,8 +1,8 @@
 """``law-nav train-speaker``: fit a speaker P(words | route) on one fold, for pragmatic reranking.
 
-The folds are the follower's (``law-nav train``: same protocol, held-out map and seed, validation
-minus copies of training sentences, mirror images of the training sentences). Each member keeps
-its epoch of lowest validation NLL per word; training stops after --epochs, or once no member has
+The folds are the follower's (``law-nav train``: same protocol, held-out map, seed and validation
+split, validation minus copies of training sentences, mirror images of the training sentences). Each
+member keeps its epoch of lowest validation NLL per word; training stops after --epochs, or once no member has
 improved for --patience epochs. Writes ``speaker-NN.pt``, ``train.jsonl`` and ``fold.json``; use the
 folder with ``law-nav evaluate --decode beam --speaker DIR``.
 """
@@ -15,7 +15,7 @@ import torch
 
 from law_nav import corpus, speaker, train_speaker
 from law_nav.corpus import MAPS
-from law_nav.folds import PROTOCOLS, fold_sets
+from law_nav.folds import PROTOCOLS, VALIDATION_SPLITS, fold_sets
 from law_nav.options import HelpFormatter, parse_fold_args
 
 
@@ -39,13 +39,15 @@ def main(argv=None, prog='law-nav train-speaker'):
     parser.add_argument('--mirror', action=argparse.BooleanOptionalAction, default=True,
                         help="also train on the training sentences' mirror images")
     parser.add_argument('--seed', type=int, default=0, help="seed of the split (the follower's) and init")
+    parser.add_argument('--validation-split', choices=VALIDATION_SPLITS, default='paragraphs',
+                        help="which sentences of the training maps validate (law-nav train's option)")
     parser.add_argument('--limit', type=int, help='only the first N train/validation examples (default: all)')
     parser.add_argument('--threads', type=int, default=1, help='torch CPU threads')
     parser.add_argument('--quiet', action='store_true', help='no line per epoch')
     args = parse_fold_args(parser, argv)
     torch.set_num_threads(args.threads)
     train_set, valid_set = fold_sets(args.protocol, args.held_out, args.seed, args.lang,
-                                     args.limit, args.mirror)
+                                     args.limit, args.mirror, args.validation_split)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob(speaker.FILES):
