@@ -1,6 +1,7 @@
 """Every ``law-nav`` command's --help: each option has a description and shows its default."""
 import argparse
 import importlib
+import os
 import subprocess
 import sys
 
@@ -85,3 +86,14 @@ def test_a_bad_model_is_refused_before_any_node_starts(verb, folder, reason):
     done = subprocess.run(LAW_NAV + [verb, '--model', folder], capture_output=True, text=True, timeout=60,
                           cwd=REPO)
     assert (done.returncode, done.stdout, done.stderr) == (1, '', f'law-nav {verb}: {reason}\n')
+
+
+@pytest.mark.parametrize('args', [['--help'], ['corpus', 'check']])
+def test_a_reader_that_left_ends_the_command_without_a_traceback(args):
+    """``law-nav corpus check | head``: stdout's reader gone before the output is written."""
+    read, write = os.pipe()
+    os.close(read)                       # every write to the pipe now fails with EPIPE
+    done = subprocess.run(LAW_NAV + args, stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
+    os.close(write)
+    assert done.returncode == 1
+    assert done.stderr == ''

@@ -5,6 +5,7 @@ module imports a command's module. A world, corpus or model problem that a comma
 itself is one line on stderr (``law-nav <command>: reason``) and exit status 1, not a traceback.
 """
 import importlib
+import os
 import sys
 
 from law_nav.model_files import ModelError
@@ -44,8 +45,16 @@ def usage():
 
 
 def main(argv=None):
+    """Run a command; return its exit status. A reader of stdout that left (``| head``) ends it quietly."""
+    try:
+        return dispatch(sys.argv[1:] if argv is None else argv)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # no second error at exit
+        return 1
+
+
+def dispatch(argv):
     """Dispatch to the command's module; return its exit status."""
-    argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ('-h', '--help') or argv[0] not in COMMANDS:
         print(usage(), file=sys.stdout if argv and argv[0] in ('-h', '--help') else sys.stderr)
         return 0 if argv and argv[0] in ('-h', '--help') else 2
