@@ -3,9 +3,10 @@
 A world is built from straight corridors, as the corpus maps are: each corridor runs 2-6 halls along
 a row or a column, through a cell already built (so the world is connected), has one floor
 (concrete, the corpus's most common, twice as likely as each other) and its wall paintings in runs.
-Corridors are added until the world has 36-44 halls (the corpus maps: 40-41) inside a 6-9 by 6-9
-box. Items go on 9-11 of the cells: each of the six items twice, the barstool once, as on the
-corpus maps. ``generate(name)`` is a pure function of the name ``gen-<n>``: the same n, the same world.
+Corridors are added until the world has a number of halls drawn in 36-44 (the last corridor may
+add a few more: 36-48 over gen-0 ... gen-199; the corpus maps have 40-41) inside a 6-9 by 6-9 box.
+Items go on 9-11 of the cells: the barstool once and each other item twice, as on the corpus maps.
+``generate(name)`` is a pure function of the name ``gen-<n>``: the same n, the same world.
 """
 import random
 import re
@@ -14,7 +15,7 @@ from law_nav_sim.world import FLOORS, ITEMS, STEP, WALLS, Hall, World, WorldErro
 
 PREFIX = 'gen-'
 NAME = re.compile(PREFIX + r'(\d+)')
-HALLS = (36, 44)        # halls of a world, at least and at most
+HALLS = (36, 44)        # the halls a world is built up to, drawn in this range
 BOX = (6, 9)            # width and height of the box its cells lie in, each drawn in this range
 CORRIDOR = (2, 6)       # halls of one corridor
 WALL_CHANGE = 0.3       # chance that the next hall of a corridor has another wall painting
