@@ -177,7 +177,8 @@ def evaluate(models, task, decode='greedy', beam=10, maps=MAPS, limit=None, memb
             examples = [(replace(e, start=corpus.with_start_heading(e, heading).start) if task == 'multi'
                          else corpus.with_start_heading(e, heading), words)
                         for e, words in folds.validation(policy.meta, task)[:limit]]
-            examples = folds.joined(examples) if task == 'multi' and segmentation == 'joined' else examples
+            if task == 'multi' and segmentation == 'joined':
+                examples = folds.as_one_sentence(examples)
         else:
             examples = examples_of(task, name, start, heading, segmentation, policy.lang)[:limit]
         sentences = sum(len(s) for _, s in examples)

@@ -179,8 +179,8 @@ def examples_of(task, name, start='paragraph', heading='convention', segmentatio
     ``segmentation='gold'`` follows the corpus's sentences (the 4 paragraphs without any run on their
     own text, split by the planner's splitter); ``'planner'`` splits every paragraph's own text with
     the planner's splitter, as a user sends it; ``'joined'``: the corpus's sentences as one sequence
-    (``joined``), so the decoder's state runs across their ends. The goal is always the end of the
-    paragraph's path.
+    (``as_one_sentence``), so the decoder's state runs across their ends. The goal is always the end
+    of the paragraph's path.
     ``lang`` picks the corpus translation (same ids, maps and paths).
     """
     sentences = {e.id: e for e in corpus.load_single(lang=lang)}
@@ -201,10 +201,10 @@ def examples_of(task, name, start='paragraph', heading='convention', segmentatio
             split = corpus.language(lang)
             words = [split.tokenize(s) for s in split.split_sentences(p.text)] or [p.tokens]
         out.append((replace(p, start=begin), words))
-    return joined(out) if segmentation == 'joined' else out
+    return as_one_sentence(out) if segmentation == 'joined' else out
 
 
-def joined(examples):
+def as_one_sentence(examples):
     """The (example, sentences) pairs with each example's sentences as one token sequence."""
     return [(e, [[w for s in sentences for w in s]]) for e, sentences in examples]
 
